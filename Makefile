@@ -1,0 +1,22 @@
+VENV ?= .venv
+PY := $(VENV)/bin/python
+export MUJOCO_GL ?= egl
+export PYOPENGL_PLATFORM ?= $(MUJOCO_GL)
+
+.PHONY: setup test lint reproduce bench
+
+setup:
+	VENV=$(abspath $(VENV)) scripts/install.sh all
+
+test: setup
+	$(PY) -m pytest
+
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+reproduce: setup
+	$(VENV)/bin/snakemake --cores all
+
+bench: setup
+	$(PY) benchmarks/bench_envs.py

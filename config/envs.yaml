@@ -1,0 +1,66 @@
+# Environment settings (SPEC sections 1, 2 and 8). Every key here is validated by
+# focus.envs.config; a profile may override any of them per env.
+common:
+  image_size: 64
+  action_repeat: 2
+  episode_steps: 125          # agent steps; 250 frames at action repeat 2
+  seg_background: last        # segmentation: objects 0..N-1, background N
+
+robosuite:
+  areas: {lo: 0.25, hi: 0.4, up_lo: 0.05}
+  control_freq: 20
+  reward_shaping: true        # the dense tasks use robosuite's shaped reward
+  orientation_gain: 1.0       # fraction of the end-effector orientation error corrected per frame
+  proprio: [robot0_joint_pos, robot0_joint_vel, robot0_eef_pos, robot0_eef_quat,
+            robot0_gripper_qpos, robot0_gripper_qvel]
+  camera: {lookat: [-0.05, 0.0, 0.86], distance: 0.75, azimuth: 180.0, elevation: -45.0}
+  visible_geom_groups: [1, 2]  # group 0 holds collision geoms
+  max_scene_geoms: 2000
+
+maniskill:
+  areas: {lo: 0.4, hi: 0.5, up_lo: 0.1}
+  control_mode: pd_ee_delta_pos
+  robot: panda                # the plain Panda: one camera, no wrist camera
+  sim_backend: physx_cpu
+  render_backend: auto        # auto = gpu with CUDA, else cpu (lavapipe)
+  contact_force: 1.0e-3       # N: a finger-object contact force above this is a contact
+  camera_name: base_camera
+  camera_pose: {eye: [0.3, 0.15, 0.4], target: [-0.05, 0.0, 0.02]}
+  reward_mode: normalized_dense
+
+envs:
+  rs_lift:
+    simulator: robosuite
+    task_id: Lift
+    objects: [cube]
+    spawn_xy: [[0.0, 0.0]]    # metres from the table centre
+    tasks: {push: right}
+  rs_stack:
+    simulator: robosuite
+    task_id: Stack
+    objects: [cubeA, cubeB]   # red, green
+    spawn_xy: [[0.0, -0.06], [0.0, 0.06]]
+    tasks: {lift: up}
+  ms_faucet:
+    simulator: maniskill
+    task_id: TurnFaucet-v1
+    objects: [faucet_handle]
+    faucet_model_id: "5007"
+    spawn_xy: [[0.0, 0.0]]
+    tasks: {turn: success}
+    reward_mode: sparse        # ManiSkill 3.0.1 TurnFaucet has no dense reward
+    camera_pose: {eye: [0.35, 0.1, 0.4], target: [-0.05, 0.0, 0.08]}
+  ms_banana:
+    simulator: maniskill
+    task_id: PickSingleYCB-v1
+    objects: [banana]
+    ycb_model_id: 011_banana
+    spawn_xy: [[0.0, 0.0]]
+    tasks: {push: right, lift: up}
+  ms_can:
+    simulator: maniskill
+    task_id: PickSingleYCB-v1
+    objects: [master_chef_can]
+    ycb_model_id: 002_master_chef_can
+    spawn_xy: [[0.0, 0.0]]
+    tasks: {push: right, lift: up}

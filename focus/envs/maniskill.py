@@ -1,0 +1,201 @@
+"""ManiSkill3 backend: PickSingleYCB (one fixed YCB object) and TurnFaucet (one fixed model).
+
+Imported only when a ManiSkill env is made. Assets are checked before ManiSkill is touched,
+so a missing asset gives a clear error instead of ManiSkill's stdin prompt. Frames are
+stepped without observations; sensors are captured once per agent step.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import version
+from typing import Any
+
+import numpy as np
+
+from focus.envs.assets import check_assets
+from focus.envs.base import Frame, Images, ObjectState, SimBackend
+from focus.envs.config import EnvConfig
+
+_IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
+_MM_PER_M = 1000.0
+_REGISTERED: dict[str, type] = {}
+
+
+def _fixed_pose_envs() -> dict[str, type]:
+    """Registers (once) the ManiSkill subclasses that spawn one model at a fixed pose."""
+    if _REGISTERED:
+        return _REGISTERED
+    import torch
+    from mani_skill.envs.tasks.tabletop.pick_single_ycb import PickSingleYCBEnv
+    from mani_skill.envs.tasks.tabletop.turn_faucet import TurnFaucetEnv
+    from mani_skill.utils.registration import register_env
+    from mani_skill.utils.structs.pose import Pose
+
+    def fixed_pose(env: Any, env_idx: torch.Tensor, z: torch.Tensor) -> Pose:
+        b = len(env_idx)
+        p = torch.zeros((b, 3), device=env.device)
+        p[:, 0], p[:, 1] = env.focus_spawn_xy
+        p[:, 2] = z
+        q = torch.tensor(_IDENTITY_QUAT_WXYZ, device=env.device).repeat(b, 1)
+        return Pose.create_from_pq(p=p, q=q)
+
+    @register_env("FocusPickSingleYCB-v1")
+    class FixedPickSingleYCB(PickSingleYCBEnv):
+        def __init__(self, *args, model_id: str, spawn_xy: tuple[float, float], **kwargs):
+            self.focus_model_id = model_id
+            self.focus_spawn_xy = spawn_xy
+            super().__init__(*args, **kwargs)
+
+        def _load_scene(self, options: dict) -> None:
+            self.all_model_ids = np.array([self.focus_model_id])
+            super()._load_scene(options)
+
+        def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+            super()._initialize_episode(env_idx, options)
+            self.obj.set_pose(fixed_pose(self, env_idx, self.object_zs[env_idx]))
+
+    @register_env("FocusTurnFaucet-v1")
+    class FixedTurnFaucet(TurnFaucetEnv):
+        def __init__(self, *args, model_id: str, spawn_xy: tuple[float, float], **kwargs):
+            self.focus_model_id = model_id
+            self.focus_spawn_xy = spawn_xy
+            super().__init__(*args, **kwargs)
+
+        def _load_scene(self, options: dict) -> None:
+            self.train_info = {self.focus_model_id: self.train_info[self.focus_model_id]}
+            self.all_model_ids = np.array([self.focus_model_id])
+            super()._load_scene(options)
+
+        def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
+            super()._initialize_episode(env_idx, options)
+            self.faucet.set_pose(fixed_pose(self, env_idx, self.model_offsets[env_idx, 2]))
+            if self.gpu_sim_enabled:
+                self.scene._gpu_apply_all()
+                self.scene.px.gpu_update_articulation_kinematics()
+                self.scene.px.step()
+                self.scene._gpu_fetch_all()
+            link = self.target_switch_link
+            self.target_link_pos = (link.pose * link.cmass_local_pose).p
+            joint_pose = link.joint.get_global_pose().to_transformation_matrix()
+            self.target_joint_axis[env_idx] = joint_pose[env_idx, :3, 0]
+
+    _REGISTERED.update(ycb="FocusPickSingleYCB-v1", faucet="FocusTurnFaucet-v1")
+    return _REGISTERED
+
+
+class ManiSkillBackend(SimBackend):
+    def __init__(self, config: EnvConfig) -> None:
+        check_assets(config)
+        import gymnasium as gym
+        import torch
+        from mani_skill.utils import sapien_utils
+
+        sim = config.sim
+        self._torch = torch
+        kind = "ycb" if "ycb_model_id" in sim else "faucet"
+        env_id = _fixed_pose_envs()[kind]
+        model_id = sim["ycb_model_id"] if kind == "ycb" else str(sim["faucet_model_id"])
+        render_backend = sim["render_backend"]
+        if render_backend == "auto":
+            render_backend = "gpu" if torch.cuda.is_available() else "cpu"
+        camera: dict[str, Any] = {"width": config.image_size, "height": config.image_size}
+        if "camera_pose" in sim:
+            pose = sapien_utils.look_at(sim["camera_pose"]["eye"], sim["camera_pose"]["target"])
+            camera[sim["camera_name"]] = {"pose": pose}
+        self._env = gym.make(
+            env_id,
+            model_id=model_id,
+            spawn_xy=config.spawn_xy[0],
+            obs_mode="rgb+depth+segmentation",
+            control_mode=sim["control_mode"],
+            reward_mode=sim["reward_mode"],
+            robot_uids=sim["robot"],
+            sim_backend=sim["sim_backend"],
+            render_backend=render_backend,
+            num_envs=1,
+            reconfiguration_freq=0,
+            sensor_configs=camera,
+        ).unwrapped
+        env = self._env
+        self._camera = sim["camera_name"]
+        self._contact_force = float(sim["contact_force"])
+        self.movable = kind == "ycb"
+        self._target = env._objs[0] if self.movable else env.target_switch_link
+        self._fingers = (env.agent.finger1_link, env.agent.finger2_link)
+        self._info: dict[str, Any] = {}
+        self._origin = np.zeros(3)
+        env.reset(seed=0)
+        self._seg_lut = self._segmentation_lut()
+        self.proprio_dim = self.proprio().shape[0]
+
+    def _segmentation_lut(self) -> np.ndarray:
+        """Maps ManiSkill per-scene ids to 0 (the object) or 1 (background)."""
+        ids = self._env.segmentation_id_map
+        lut = np.ones(max(ids) + 1, dtype=np.uint8)
+        if self.movable:
+            target = self._target._objs[0].per_scene_id
+        else:
+            target = self._target._objs[0].entity.per_scene_id
+        lut[target] = 0
+        return lut
+
+    def reset(self, seed: int | None) -> None:
+        _, self._info = self._env.reset(seed=seed)
+        position = self._target.pose.p[0].cpu().numpy().astype(np.float64)
+        self._origin = np.array([0.0, 0.0, position[2]])
+
+    def frame(self, action: np.ndarray) -> Frame:
+        env = self._env
+        act = self._torch.as_tensor(action, dtype=self._torch.float32, device=env.device)
+        act = env._step_action(act)
+        env._elapsed_steps += 1
+        self._info = env.get_info()
+        reward = env.get_reward(obs=None, action=act, info=self._info)
+        contact = any(
+            float(env.scene.get_pairwise_contact_forces(finger, self._target).norm(dim=-1)[0])
+            > self._contact_force
+            for finger in self._fingers
+        )
+        return Frame(reward=float(reward[0]), contact=contact)
+
+    def render(self) -> Images:
+        obs = self._env.get_obs(self._info, unflattened=True)
+        camera = obs["sensor_data"][self._camera]
+        rgb = camera["rgb"][0].cpu().numpy().astype(np.uint8)
+        # Depth arrives as int16 millimetres; beyond 32.767 m it wraps, so read it unsigned.
+        depth_mm = camera["depth"][0].cpu().numpy().astype(np.int16).view(np.uint16)
+        depth = depth_mm.astype(np.float32) / _MM_PER_M
+        ids = camera["segmentation"][0, ..., 0].cpu().numpy().astype(np.int64)
+        segmentation = self._seg_lut[np.clip(ids, 0, len(self._seg_lut) - 1)]
+        return Images(rgb=rgb, depth=depth, segmentation=segmentation)
+
+    def proprio(self) -> np.ndarray:
+        agent = self._env.agent
+        parts = (agent.robot.get_qpos(), agent.robot.get_qvel(), agent.tcp.pose.raw_pose)
+        return np.concatenate([p[0].cpu().numpy() for p in parts]).astype(np.float32)
+
+    def object_state(self) -> ObjectState:
+        env = self._env
+        pose = self._target.pose
+        position = pose.p[0].cpu().numpy().astype(np.float64) - self._origin
+        quaternion = pose.q[0].cpu().numpy().astype(np.float64)
+        if self.movable:
+            grasped = bool(env.agent.is_grasping(self._target)[0])
+            success, angle = False, 0.0
+        else:
+            grasped = False
+            success = bool(self._info.get("success", self._torch.zeros(1))[0])
+            angle = float(env.current_angle[0])
+        return ObjectState(
+            position=position[None],
+            quaternion=quaternion[None],
+            grasped=grasped,
+            success=success,
+            joint_angle=angle,
+        )
+
+    def versions(self) -> dict[str, str]:
+        return {"mani_skill": version("mani_skill"), "sapien": version("sapien")}
+
+    def close(self) -> None:
+        self._env.close()

@@ -1,0 +1,148 @@
+"""robosuite backend (Lift, Stack; Panda with operational-space position control).
+
+Imported only when a robosuite env is made. robosuite itself renders nothing here: images
+come from `MujocoRenderer`, once per agent step.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import version
+
+import numpy as np
+
+from focus.envs.base import Frame, Images, ObjectState, SimBackend
+from focus.envs.config import EnvConfig
+from focus.envs.gl import select_mujoco_gl
+
+_GL_BACKEND = "egl"
+select_mujoco_gl(_GL_BACKEND)
+
+import mujoco  # noqa: E402
+import robosuite  # noqa: E402
+from robosuite.controllers import load_composite_controller_config  # noqa: E402
+from robosuite.utils.transform_utils import mat2quat, quat2axisangle  # noqa: E402
+
+from focus.envs.mujoco_render import FreeCamera, MujocoRenderer  # noqa: E402
+
+_ARM = "right"
+_IDENTITY_QUAT_WXYZ = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+class RobosuiteBackend(SimBackend):
+    movable = True
+
+    def __init__(self, config: EnvConfig) -> None:
+        sim = config.sim
+        controller = load_composite_controller_config(controller="BASIC", robot="Panda")
+        self._env = robosuite.make(
+            config.task_id,
+            robots="Panda",
+            controller_configs=controller,
+            has_renderer=False,
+            has_offscreen_renderer=False,
+            use_camera_obs=False,
+            reward_shaping=sim["reward_shaping"],
+            control_freq=sim["control_freq"],
+            horizon=config.episode_steps * config.action_repeat + 1,
+            ignore_done=True,
+            hard_reset=False,
+        )
+        env = self._env
+        self._robot = env.robots[0]
+        self._gripper = self._robot.gripper[_ARM]
+        self._controller = self._robot.part_controllers[_ARM]
+        self._objects = [getattr(env, name) for name in config.objects]
+        self._spawn_xy = np.asarray(config.spawn_xy, dtype=np.float64)
+        self._proprio_keys = list(sim["proprio"])
+        self._orientation_gain = float(sim["orientation_gain"])
+        model = env.sim.model
+        self._object_bodies = [model.body_name2id(obj.root_body) for obj in self._objects]
+        self._base_body = model.body_name2id(self._robot.robot_model.root_body)
+        self._eef_site = self._robot.eef_site_id[_ARM]
+        self._origin = np.asarray(env.model.mujoco_arena.table_top_abs, dtype=np.float64)
+        self._last_obs = env.reset()
+        self.proprio_dim = int(sum(np.size(self._last_obs[k]) for k in self._proprio_keys))
+        camera = sim["camera"]
+        self._renderer = MujocoRenderer(
+            model._model,
+            FreeCamera(
+                lookat=tuple(camera["lookat"]),
+                distance=float(camera["distance"]),
+                azimuth=float(camera["azimuth"]),
+                elevation=float(camera["elevation"]),
+            ),
+            size=config.image_size,
+            geom_object=self._geom_objects(model._model),
+            background=len(self._objects),
+            max_geoms=int(sim["max_scene_geoms"]),
+            visible_groups=tuple(sim["visible_geom_groups"]),
+        )
+        self._reference_ori = np.eye(3)
+
+    def _geom_objects(self, model: mujoco.MjModel) -> np.ndarray:
+        """Object index of every geom (background for geoms of no object)."""
+        owner = np.full(model.nbody, len(self._objects), dtype=np.int64)
+        for index, body in enumerate(self._object_bodies):
+            owner[body] = index
+        for body in range(1, model.nbody):  # parents precede children in MuJoCo's body order
+            parent = model.body_parentid[body]
+            if owner[parent] != len(self._objects) and owner[body] == len(self._objects):
+                owner[body] = owner[parent]
+        return owner[model.geom_bodyid]
+
+    def reset(self, seed: int | None) -> None:
+        env = self._env
+        env.rng = np.random.default_rng(seed)
+        self._last_obs = env.reset()
+        for obj, xy in zip(self._objects, self._spawn_xy, strict=True):
+            joint = obj.joints[0]
+            z = env.sim.data.get_joint_qpos(joint)[2]
+            pose = np.concatenate([[self._origin[0] + xy[0], self._origin[1] + xy[1], z]])
+            env.sim.data.set_joint_qpos(joint, np.concatenate([pose, _IDENTITY_QUAT_WXYZ]))
+            env.sim.data.set_joint_qvel(joint, np.zeros(6))
+        env.sim.forward()
+        self._reference_ori = self._eef_orientation()
+
+    def _eef_orientation(self) -> np.ndarray:
+        return self._env.sim.data.site_xmat[self._eef_site].reshape(3, 3).copy()
+
+    def _orientation_command(self) -> np.ndarray:
+        """Controller input that rotates the end effector back to its orientation at reset."""
+        error = self._reference_ori @ self._eef_orientation().T
+        axis_angle = quat2axisangle(mat2quat(error))
+        base = self._env.sim.data.body_xmat[self._base_body].reshape(3, 3)
+        scale = np.asarray(self._controller.output_max[3:6], dtype=np.float64)
+        return np.clip(self._orientation_gain * (base.T @ axis_angle) / scale, -1.0, 1.0)
+
+    def frame(self, action: np.ndarray) -> Frame:
+        command = np.concatenate([action[:3], self._orientation_command(), action[3:]])
+        self._last_obs, reward, _, _ = self._env.step(command)
+        contact = any(self._env.check_contact(self._gripper, obj) for obj in self._objects)
+        return Frame(reward=float(reward), contact=bool(contact))
+
+    def render(self) -> Images:
+        rgb, depth, segmentation = self._renderer.render(self._env.sim.data._data)
+        return Images(rgb=rgb, depth=depth, segmentation=segmentation)
+
+    def proprio(self) -> np.ndarray:
+        return np.concatenate([np.ravel(self._last_obs[k]) for k in self._proprio_keys])
+
+    def object_state(self) -> ObjectState:
+        data = self._env.sim.data
+        position = np.stack([data.body_xpos[b] for b in self._object_bodies]) - self._origin
+        quaternion = np.stack([data.body_xquat[b] for b in self._object_bodies])
+        grasped = self._env._check_grasp(gripper=self._gripper, object_geoms=self._objects[0])
+        return ObjectState(
+            position=position.astype(np.float64),
+            quaternion=quaternion.astype(np.float64),
+            grasped=bool(grasped),
+            success=False,
+            joint_angle=0.0,
+        )
+
+    def versions(self) -> dict[str, str]:
+        return {"robosuite": version("robosuite"), "mujoco": version("mujoco")}
+
+    def close(self) -> None:
+        self._renderer.close()
+        self._env.close()

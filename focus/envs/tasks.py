@@ -1,0 +1,50 @@
+"""Sparse task rewards and placement areas (SPEC section 8).
+
+Positions are of the first object, relative to the workspace origin (robosuite: table centre
+with z measured from the table top; ManiSkill: scene origin with z measured from the object's
+initial height). Axes: x points away from the robot (far > 0, close < 0), y to the robot's
+left (left > 0, right < 0), z up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from focus.envs.config import Areas
+
+AREA_NAMES = ("up", "far", "close", "left", "right")
+
+
+def area_flags(position: np.ndarray, areas: Areas) -> dict[str, bool]:
+    """Which placement areas the position lies in."""
+    x, y, z = (float(c) for c in position)
+
+    def band(value: float) -> bool:
+        return areas.lo <= abs(value) <= areas.hi
+
+    return {
+        "up": areas.up_lo <= z <= areas.hi,
+        "far": x > 0 and band(x),
+        "close": x < 0 and band(x),
+        "left": y > 0 and band(y),
+        "right": y < 0 and band(y),
+    }
+
+
+def sparse_rewards(
+    tasks: Mapping[str, str], flags: Mapping[str, bool], grasped: bool, success: bool
+) -> dict[str, float]:
+    """One reward per task of the env: push = in its area; lift = in its area while grasped;
+    turn = the simulator's success flag."""
+    rewards = {}
+    for task, area in tasks.items():
+        if task == "push":
+            hit = flags[area]
+        elif task == "lift":
+            hit = flags[area] and grasped
+        else:
+            hit = success
+        rewards[task] = float(hit)
+    return rewards

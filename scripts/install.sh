@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# One install script for `make setup` and the Dockerfile.
+#   scripts/install.sh system   apt packages for headless rendering (root only; skipped otherwise)
+#   scripts/install.sh python   the project into $VENV from the lock file (default .venv)
+#   scripts/install.sh          both
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+VENV=${VENV:-$root/.venv}
+PYTHON=${PYTHON:-python3.11}
+LOCK=$root/requirements/lock.txt
+EXTRAS=${EXTRAS:-dev}
+
+# EGL/OSMesa for MuJoCo, Vulkan (lavapipe on CPU) for SAPIEN.
+SYSTEM_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgles2 libglfw3
+  mesa-vulkan-drivers libvulkan1 vulkan-tools)
+# SAPIEN 3 needs descriptorBindingPartiallyBound, which lavapipe has from Mesa 23 on.
+MIN_MESA_MAJOR=23
+
+log() { echo "[install] $*"; }
+
+missing_packages() {
+  local p
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || echo "$p"
+  done
+}
+
+mesa_major() {
+  dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | sed -E 's/^([0-9]+:)?([0-9]+).*/\2/'
+}
+
+# The URI of the Debian archive this machine already uses for its main suite.
+debian_archive_uri() {
+  local codename=$1
+  {
+    grep -hs -A0 '^URIs:' /etc/apt/sources.list.d/*.sources /dev/null |
+      sed -E 's/^URIs:[[:space:]]*//' | tr ' ' '\n'
+    grep -hsE "^deb[[:space:]].*[[:space:]]${codename}[[:space:]]" /etc/apt/sources.list \
+      /etc/apt/sources.list.d/*.list /dev/null | sed -E 's/^deb[[:space:]]+(\[[^]]*\][[:space:]]+)?([^[:space:]]+).*/\2/'
+  } | grep -v -e security -e '^$' | grep -i debian | head -n 1
+}
+
+add_backports() {
+  local codename uri file
+  codename=$(. /etc/os-release && echo "${VERSION_CODENAME:-}")
+  file=/etc/apt/sources.list.d/focus-backports.sources
+  [ -n "$codename" ] || { log "unknown Debian release: cannot add backports"; return 1; }
+  uri=$(debian_archive_uri "$codename")
+  [ -n "$uri" ] || { log "no Debian archive found in the apt sources: cannot add backports"; return 1; }
+  log "adding ${codename}-backports from $uri"
+  cat > "$file" <<SRC
+Types: deb
+URIs: $uri
+Suites: ${codename}-backports
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+SRC
+  apt-get update -q
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -q -t "${codename}-backports" mesa-vulkan-drivers
+}
+
+install_system() {
+  if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
+    log "not root or no apt-get: skipping system packages (${SYSTEM_PACKAGES[*]})"
+    return 0
+  fi
+  local missing
+  missing=$(missing_packages "${SYSTEM_PACKAGES[@]}")
+  if [ -n "$missing" ]; then
+    log "installing: $missing"
+    apt-get update -q
+    # shellcheck disable=SC2086
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $missing
+  fi
+  local major
+  major=$(mesa_major)
+  if [ -n "$major" ] && [ "$major" -lt "$MIN_MESA_MAJOR" ]; then
+    log "Mesa $major < $MIN_MESA_MAJOR: SAPIEN cannot render on the CPU with it"
+    add_backports || log "WARNING: ManiSkill rendering on the CPU will fail without Mesa >= $MIN_MESA_MAJOR"
+  fi
+  log "system packages ok (Mesa $(mesa_major))"
+}
+
+install_python() {
+  if [ ! -x "$VENV/bin/python" ]; then
+    command -v "$PYTHON" >/dev/null || PYTHON=python3
+    log "creating $VENV with $PYTHON"
+    "$PYTHON" -m venv "$VENV"
+  fi
+  "$VENV/bin/python" -m pip install -q --upgrade "pip==$(grep -E '^pip==' "$LOCK" | cut -d= -f3)"
+  # torch first, alone: its pinned CPU wheel must never be replaced by a resolver's pick.
+  "$VENV/bin/python" -m pip install -q -c "$LOCK" torch
+  "$VENV/bin/python" -m pip install -q -c "$LOCK" -e "$root[$EXTRAS]"
+  log "python environment ok: $VENV"
+}
+
+case "${1:-all}" in
+  system) install_system ;;
+  python) install_python ;;
+  all) install_system; install_python ;;
+  *) echo "usage: $0 [system|python|all]" >&2; exit 2 ;;
+esac
