@@ -41,11 +41,11 @@ FAUCET_URDF = """<?xml version="1.0"?>
 """
 
 
-def write_ycb(data_dir: Path, model_ids: list[str] = list(YCB_SHAPES)) -> None:
+def write_ycb(data_dir: Path) -> None:
     root = data_dir / "assets" / "mani_skill2_ycb"
     info = {}
-    for model_id in model_ids:
-        mesh = YCB_SHAPES[model_id].copy()
+    for model_id, shape in YCB_SHAPES.items():
+        mesh = shape.copy()
         mesh.apply_translation(-mesh.bounds.mean(axis=0))
         folder = root / "models" / model_id
         folder.mkdir(parents=True, exist_ok=True)

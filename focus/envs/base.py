@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -65,6 +65,7 @@ class SimBackend(ABC):
     @abstractmethod
     def versions(self) -> dict[str, str]: ...
 
+    @abstractmethod
     def close(self) -> None:
         """Release simulator resources."""
 
@@ -76,7 +77,7 @@ class ObjectCentricEnv(gym.Env):
     rendered once per agent step. Episodes end by truncation after `episode_steps` agent steps.
     """
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, list[str]]] = {"render_modes": []}
 
     def __init__(self, config: EnvConfig, backend: SimBackend) -> None:
         self.config = config
