@@ -39,6 +39,7 @@ class ObjectState:
     grasped: bool
     success: bool  # the simulator's own success flag (TurnFaucet)
     joint_angle: float  # faucet joint angle; 0 for free objects
+    gripper_position: np.ndarray  # (3,) end effector, same frame as `position`
 
 
 class SimBackend(ABC):
@@ -154,6 +155,7 @@ class ObjectCentricEnv(gym.Env):
             "contact": contact,
             "grasped": state.grasped,
             "joint_angle": state.joint_angle,
+            "gripper_pos": state.gripper_position,
             "areas": flags,
             "sparse": sparse_rewards(self.config.tasks, flags, state.grasped, state.success),
         }

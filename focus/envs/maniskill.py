@@ -192,6 +192,8 @@ class ManiSkillBackend(SimBackend):
             grasped=grasped,
             success=success,
             joint_angle=angle,
+            gripper_position=env.agent.tcp.pose.p[0].cpu().numpy().astype(np.float64)
+            - self._origin,
         )
 
     def versions(self) -> dict[str, str]:

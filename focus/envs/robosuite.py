@@ -138,6 +138,7 @@ class RobosuiteBackend(SimBackend):
             grasped=bool(grasped),
             success=False,
             joint_angle=0.0,
+            gripper_position=data.site_xpos[self._eef_site] - self._origin,
         )
 
     def versions(self) -> dict[str, str]:
