@@ -17,6 +17,8 @@ YCB_SHAPES = {
     "002_master_chef_can": trimesh.creation.cylinder(radius=0.05, height=0.14, sections=24),
 }
 
+FAUCET_FORWARD = 1.2  # model units (x ManiSkill's scale 0.169 = 0.2 m)
+
 FAUCET_URDF = """<?xml version="1.0"?>
 <robot name="faucet_{model_id}">
   <link name="base"/>
@@ -32,7 +34,7 @@ FAUCET_URDF = """<?xml version="1.0"?>
     <collision><geometry><mesh filename="handle.obj"/></geometry></collision>
   </link>
   <joint name="joint_0" type="revolute">
-    <origin xyz="0 0 0.9"/>
+    <origin xyz="{forward} 0 0.9"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="1.5708"/>
     <parent link="link_1"/><child link="link_0"/>
@@ -61,12 +63,15 @@ def write_faucet(data_dir: Path, model_id: str = "5007") -> None:
     folder = data_dir / "partnet_mobility" / "dataset" / model_id
     folder.mkdir(parents=True, exist_ok=True)
     base = trimesh.creation.box(extents=(0.3, 0.3, 0.9))
-    base.apply_translation((0.0, 0.0, 0.45))
+    # In front of the robot's rest pose, which reaches the scene origin.
+    base.apply_translation((FAUCET_FORWARD, 0.0, 0.45))
     handle = trimesh.creation.box(extents=(0.8, 0.12, 0.12))
     handle.apply_translation((0.4, 0.0, 0.06))
     base.export(folder / "base.obj")
     handle.export(folder / "handle.obj")
-    (folder / "mobility_cvx.urdf").write_text(FAUCET_URDF.format(model_id=model_id))
+    (folder / "mobility_cvx.urdf").write_text(
+        FAUCET_URDF.format(model_id=model_id, forward=FAUCET_FORWARD)
+    )
 
 
 def write_all(data_dir: Path) -> None:

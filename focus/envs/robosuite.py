@@ -96,9 +96,8 @@ class RobosuiteBackend(SimBackend):
         self._last_obs = env.reset()
         for obj, xy in zip(self._objects, self._spawn_xy, strict=True):
             joint = obj.joints[0]
-            z = env.sim.data.get_joint_qpos(joint)[2]
-            pose = np.concatenate([[self._origin[0] + xy[0], self._origin[1] + xy[1], z]])
-            env.sim.data.set_joint_qpos(joint, np.concatenate([pose, _IDENTITY_QUAT_WXYZ]))
+            resting = self._origin + np.array([xy[0], xy[1], -obj.bottom_offset[2]])
+            env.sim.data.set_joint_qpos(joint, np.concatenate([resting, _IDENTITY_QUAT_WXYZ]))
             env.sim.data.set_joint_qvel(joint, np.zeros(6))
         env.sim.forward()
         self._reference_ori = self._eef_orientation()

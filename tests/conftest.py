@@ -1,0 +1,37 @@
+"""Test session setup: generated ManiSkill assets in a temporary MS_ASSET_DIR.
+
+ManiSkill reads MS_ASSET_DIR once, when it is first imported, so the directory is made and
+exported here, before any test can import it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import ms_assets
+
+_ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    ms_assets.write_all(_ASSET_ROOT / "data")
+    os.environ["MS_ASSET_DIR"] = str(_ASSET_ROOT)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    shutil.rmtree(_ASSET_ROOT, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def ms_asset_root() -> Path:
+    return _ASSET_ROOT

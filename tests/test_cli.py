@@ -1,0 +1,61 @@
+"""The `focus` command: env data check cards, asset checks, error messages."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from focus.cli import main
+
+
+def _focus(*args, env=None):
+    return subprocess.run(
+        [sys.executable, "-m", "focus.cli", *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, **(env or {})},
+        check=False,
+    )
+
+
+def test_unknown_env_is_a_clean_error():
+    result = _focus("check-env", "rs_nope", "--out", "unused")
+    assert result.returncode == 1
+    assert "valid envs: rs_lift, rs_stack, ms_faucet, ms_banana, ms_can" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_assets_check_reports_ok_and_missing(tmp_path, capsys):
+    assert main(["assets", "check"]) == 0
+    assert "ms_banana: ok" in capsys.readouterr().out
+    result = _focus("assets", "check", env={"MS_ASSET_DIR": str(tmp_path)})
+    assert result.returncode == 1
+    assert "ms_faucet: missing" in result.stdout and "focus assets download" in result.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["rs_lift", "ms_can"])
+def test_check_env_writes_card(name, tmp_path):
+    assert main(["check-env", name, "--out", str(tmp_path)]) == 0
+    card = json.loads((tmp_path / "card.json").read_text())
+    assert (tmp_path / "card.png").stat().st_size > 10_000
+    assert card["observation_spec"]["rgb"] == {"shape": [64, 64, 3], "dtype": "uint8"}
+    assert all(count > 0 for count in card["object_pixels_at_reset"].values())
+    assert card["agent_steps_per_s"]["random"] > 0
+    assert card["episodes"]["scripted"]["contact"] > 0
+    assert set(card["versions"]) in ({"robosuite", "mujoco"}, {"mani_skill", "sapien"})
+
+
+def test_robosuite_env_does_not_import_maniskill():
+    code = (
+        "import sys; from focus.envs import make_env; e = make_env('rs_lift', episode_steps=2);"
+        "e.reset(seed=0); e.close();"
+        "assert 'mani_skill' not in sys.modules and 'sapien' not in sys.modules, 'imported';"
+        "import focus.envs.tasks, focus.envs.metrics"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    code = "import sys, focus.envs, focus.cli; assert 'robosuite' not in sys.modules"
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

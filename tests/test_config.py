@@ -1,0 +1,39 @@
+"""Env names, overrides and config errors (no simulator needed)."""
+
+import pytest
+
+from focus.envs import env_names, make_env
+from focus.envs.config import load_env_config
+from focus.errors import ConfigError, UnknownEnvError
+
+ALL_ENVS = ["rs_lift", "rs_stack", "ms_faucet", "ms_banana", "ms_can"]
+
+
+def test_env_names():
+    assert env_names() == ALL_ENVS
+
+
+def test_unknown_env_lists_valid_names():
+    with pytest.raises(UnknownEnvError) as err:
+        make_env("rs_lfit")
+    for name in ALL_ENVS:
+        assert name in str(err.value)
+
+
+def test_paper_defaults():
+    lift = load_env_config("rs_lift")
+    assert (lift.image_size, lift.action_repeat, lift.episode_steps) == (64, 2, 125)
+    assert (lift.areas.lo, lift.areas.hi, lift.areas.up_lo) == (0.25, 0.4, 0.05)
+    can = load_env_config("ms_can")
+    assert (can.areas.lo, can.areas.hi, can.areas.up_lo) == (0.4, 0.5, 0.1)
+    assert load_env_config("ms_faucet").sim["faucet_model_id"] == "5007"
+    assert load_env_config("rs_stack").objects == ("cubeA", "cubeB")
+
+
+def test_overrides_apply_and_unknown_keys_fail():
+    assert load_env_config("rs_lift", {"episode_steps": 10}).episode_steps == 10
+    assert load_env_config("rs_lift", {"areas": {"lo": 0.2}}).areas.lo == 0.2
+    with pytest.raises(ConfigError, match="episode_stpes"):
+        load_env_config("rs_lift", {"episode_stpes": 10})
+    with pytest.raises(ConfigError, match="episode_steps"):
+        load_env_config("rs_lift", {"episode_steps": -1})

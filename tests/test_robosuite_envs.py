@@ -1,0 +1,104 @@
+"""robosuite envs in the real simulator: observations, scripted grasp/push, masks, errors."""
+
+import numpy as np
+import pytest
+from helpers import run_episode
+
+from focus.envs import make_env
+from focus.envs.scripted import GraspLift, Push, still
+from focus.errors import InvalidActionError
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def lift_env():
+    env = make_env("rs_lift")
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def stack_env():
+    env = make_env("rs_stack")
+    yield env
+    env.close()
+
+
+def test_observation_spec(lift_env):
+    obs, info = lift_env.reset(seed=0)
+    assert obs["rgb"].shape == (64, 64, 3) and obs["rgb"].dtype == np.uint8
+    assert obs["depth"].shape == (64, 64, 1) and obs["depth"].dtype == np.float32
+    assert obs["segmentation"].shape == (64, 64) and obs["segmentation"].dtype == np.uint8
+    assert obs["proprio"].dtype == np.float32 and obs["proprio"].shape == (25,)
+    assert lift_env.observation_space.contains(obs)
+    # The camera sees the table 0.5-1.5 m away; the cube is large enough to learn from.
+    assert 0.3 < float(np.median(obs["depth"])) < 2.0
+    assert (obs["segmentation"] == 0).sum() >= 20
+    assert set(np.unique(obs["segmentation"])) == {0, 1}
+    assert info["object_pos"].shape == (1, 3)
+
+
+def test_episode_is_truncated_at_125_agent_steps(lift_env):
+    _, infos, _ = run_episode(lift_env, still)
+    assert len(infos) == 126
+    _, _, terminated, truncated, _ = lift_env.step(np.zeros(4))
+    assert not terminated and truncated
+
+
+def test_same_seed_same_observations(lift_env):
+    a, _ = lift_env.reset(seed=3)
+    b, _ = lift_env.reset(seed=3)
+    np.testing.assert_array_equal(a["proprio"], b["proprio"])
+    np.testing.assert_array_equal(a["rgb"], b["rgb"])
+
+
+def test_grasp_and_lift_red_cube(lift_env):
+    row, infos, observations = run_episode(lift_env, GraspLift())
+    assert row["contact"] > 0
+    assert row["pos_disp"] > 0.05
+    assert row["place_up"] > 0
+    assert max(info["object_pos"][0, 2] for info in infos) > 0.15
+    # The mask follows the cube: its centroid moves up in the image as the cube rises.
+    rows_start = np.nonzero(observations[0]["segmentation"] == 0)[0]
+    rows_end = np.nonzero(observations[-1]["segmentation"] == 0)[0]
+    assert rows_start.size > 0 and rows_end.size > 0
+    assert rows_end.mean() < rows_start.mean() - 3
+    # Background is everything that is not the cube.
+    seg = observations[-1]["segmentation"]
+    assert ((seg == 0) | (seg == 1)).all()
+
+
+def test_still_robot_moves_nothing(lift_env):
+    row, _, _ = run_episode(lift_env, still)
+    assert row["pos_disp"] < 1e-3
+    assert row["contact"] == 0
+    assert row["sparse_found_push"] == 0
+
+
+def test_push_into_right_area_fires_push_reward(lift_env):
+    row, infos, _ = run_episode(lift_env, Push(direction=(0.0, -1.0), goal=-0.3))
+    assert row["place_right"] > 0
+    assert row["sparse_found_push"] == 1.0
+    assert infos[-1]["object_pos"][0, 1] < -0.25
+
+
+def test_stack_lift_red_cube(stack_env):
+    obs, _ = stack_env.reset(seed=0)
+    assert (obs["segmentation"] == 0).sum() >= 20 and (obs["segmentation"] == 1).sum() >= 20
+    row, infos, _ = run_episode(stack_env, GraspLift())
+    assert row["contact"] > 0 and row["pos_disp"] > 0.05 and row["place_up"] > 0
+    assert row["sparse_found_lift"] == 1.0
+    # The green cube stays where it was.
+    green = [info["object_pos"][1] for info in infos]
+    assert np.linalg.norm(green[-1] - green[0]) < 0.01
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [(np.zeros(3), "shape"), (np.zeros(7), "shape"), (np.array([0.0, np.nan, 0, 0]), "NaN")],
+)
+def test_bad_actions_raise(lift_env, action, message):
+    lift_env.reset(seed=0)
+    with pytest.raises(InvalidActionError, match=message):
+        lift_env.step(action)

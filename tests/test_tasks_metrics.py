@@ -1,0 +1,90 @@
+"""Placement areas, sparse rewards and episode metrics against hand-computed values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from focus.envs.config import Areas
+from focus.envs.metrics import EpisodeMetrics, rotation_angle
+from focus.envs.tasks import area_flags, sparse_rewards
+
+RS = Areas(lo=0.25, hi=0.4, up_lo=0.05)
+
+
+@pytest.mark.parametrize(
+    ("position", "expected"),
+    [
+        ((0.0, 0.0, 0.02), set()),
+        ((0.0, -0.3, 0.02), {"right"}),
+        ((0.0, 0.3, 0.02), {"left"}),
+        ((0.3, 0.0, 0.02), {"far"}),
+        ((-0.3, 0.0, 0.02), {"close"}),
+        ((0.0, 0.0, 0.06), {"up"}),
+        ((0.0, -0.45, 0.02), set()),  # beyond hi
+        ((0.3, 0.3, 0.1), {"far", "left", "up"}),
+        ((0.0, 0.0, 0.45), set()),  # above hi
+    ],
+)
+def test_area_flags(position, expected):
+    flags = area_flags(np.array(position), RS)
+    assert {k for k, v in flags.items() if v} == expected
+
+
+def test_sparse_rewards_push_lift_turn():
+    flags = area_flags(np.array([0.0, -0.3, 0.1]), RS)
+    tasks = {"push": "right", "lift": "up"}
+    assert sparse_rewards(tasks, flags, grasped=False, success=False) == {"push": 1.0, "lift": 0.0}
+    assert sparse_rewards(tasks, flags, grasped=True, success=False) == {"push": 1.0, "lift": 1.0}
+    assert sparse_rewards({"turn": "success"}, flags, False, True) == {"turn": 1.0}
+
+
+def test_rotation_angle_closed_form():
+    theta = 0.7
+    q1 = np.array([[1.0, 0.0, 0.0, 0.0]])
+    q2 = np.array([[math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)]])
+    assert rotation_angle(q1, q2)[0] == pytest.approx(theta)
+    assert rotation_angle(q2, -q2)[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def _info(pos, contact=False, areas=(), sparse=0.0, angle=0.0, quat=(1.0, 0, 0, 0)):
+    flags = {a: a in areas for a in ("up", "far", "close", "left", "right")}
+    return {
+        "object_pos": np.array([pos], dtype=float),
+        "object_quat": np.array([quat], dtype=float),
+        "contact": contact,
+        "joint_angle": angle,
+        "areas": flags,
+        "sparse": {"push": sparse},
+    }
+
+
+def test_episode_metrics_scripted_trajectory():
+    m = EpisodeMetrics(["push"], movable=True)
+    m.reset(_info((0.0, 0.0, 0.0)))
+    m.step(_info((0.0, -0.1, 0.0), contact=True))
+    m.step(_info((0.0, -0.3, 0.0), contact=True, areas=("right",), sparse=1.0))
+    m.step(_info((0.0, -0.3, 0.0), areas=("right",), sparse=1.0))
+    m.step(_info((0.0, -0.3, 0.0)))
+    row = m.row()
+    assert row["contact"] == pytest.approx(0.5)
+    assert row["pos_disp"] == pytest.approx(0.3)
+    assert row["ang_disp"] == pytest.approx(0.0)
+    assert row["place_right"] == 2 and row["place_up"] == 0
+    assert row["sparse_push"] == 2 and row["sparse_found_push"] == 1.0
+
+
+def test_episode_metrics_faucet_uses_joint_angle():
+    m = EpisodeMetrics(["push"], movable=False)
+    m.reset(_info((0, 0, 0), angle=0.0))
+    m.step(_info((0, 0, 0), angle=0.3))
+    m.step(_info((0, 0, 0), angle=0.1))
+    row = m.row()
+    assert row["ang_disp"] == pytest.approx(0.5)
+    assert math.isnan(row["pos_disp"]) and math.isnan(row["place_far"])
+    assert row["sparse_found_push"] == 0.0
+
+
+def test_step_before_reset_is_an_error():
+    with pytest.raises(RuntimeError):
+        EpisodeMetrics(["push"], movable=True).step(_info((0, 0, 0)))
