@@ -16,7 +16,7 @@ lint: setup
 	$(VENV)/bin/ruff format --check .
 
 reproduce: setup
-	$(VENV)/bin/snakemake --cores all
+	PATH=$(abspath $(VENV))/bin:$$PATH snakemake --cores all
 
 bench: setup
 	$(PY) benchmarks/bench_envs.py
