@@ -81,10 +81,12 @@ class Push:
         hover: float = 0.08,
         push_height: float = 0.0,
         tolerance: float = 0.015,
+        lead: float = 0.03,
     ) -> None:
         self.direction = np.array([*direction, 0.0])
         self.goal, self.gain, self.offset = goal, gain, offset
         self.hover, self.push_height, self.tolerance = hover, push_height, tolerance
+        self.lead = lead
         self.reset()
 
     def reset(self) -> None:
@@ -104,9 +106,12 @@ class Push:
             if np.linalg.norm(target - grip) < self.tolerance:
                 self._phase = "push"
             return _toward(target, grip, self.gain, CLOSE)
+        # Chase a point just ahead of the object's centre, aligned with it across the push
+        # direction, so the object cannot slip sideways; hold once it has passed the goal.
         axis = int(np.argmax(np.abs(self.direction)))
-        target = grip.copy()
-        target[axis] = self.goal + np.sign(self.direction[axis]) * self.offset
+        if np.sign(self.direction[axis]) * (obj[axis] - self.goal) >= 0:
+            return _toward(grip, grip, self.gain, CLOSE)
+        target = obj + self.lead * self.direction
         target[2] = obj[2] + self.push_height
         return _toward(target, grip, self.gain, CLOSE)
 
