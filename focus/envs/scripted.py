@@ -23,7 +23,20 @@ def _toward(target: np.ndarray, gripper: np.ndarray, gain: float, grip: float) -
     return np.concatenate([move, [grip]]).astype(np.float32)
 
 
-class GraspLift:
+class _Waypoints:
+    """Phase bookkeeping shared by the scripts: move toward a waypoint, then go on."""
+
+    gain: float
+    tolerance: float
+    _phase: str
+
+    def _reach(self, target: np.ndarray, gripper: np.ndarray, grip: float, then: str) -> np.ndarray:
+        if np.linalg.norm(target - gripper) < self.tolerance:
+            self._phase = then
+        return _toward(target, gripper, self.gain, grip)
+
+
+class GraspLift(_Waypoints):
     """Hover over the object, descend, close the gripper, lift to `lift_height` metres."""
 
     def __init__(
@@ -50,15 +63,9 @@ class GraspLift:
         if self._start is None:
             self._start = obj.copy()
         if self._phase == "hover":
-            target = obj + _up(self.hover)
-            if np.linalg.norm(target - grip) < self.tolerance:
-                self._phase = "descend"
-            return _toward(target, grip, self.gain, OPEN)
+            return self._reach(obj + _up(self.hover), grip, OPEN, then="descend")
         if self._phase == "descend":
-            target = obj + _up(self.grasp_depth)
-            if np.linalg.norm(target - grip) < self.tolerance:
-                self._phase = "close"
-            return _toward(target, grip, self.gain, OPEN)
+            return self._reach(obj + _up(self.grasp_depth), grip, OPEN, then="close")
         if self._phase == "close":
             self._closing += 1
             if self._closing >= self.close_steps:
@@ -68,7 +75,7 @@ class GraspLift:
         return _toward(target, grip, self.gain, CLOSE)
 
 
-class Push:
+class Push(_Waypoints):
     """Place the closed gripper beside the object and push it along `direction` (unit vector
     in the workspace plane) until the object's coordinate on that axis reaches `goal`."""
 
@@ -97,15 +104,9 @@ class Push:
         grip = np.asarray(info["gripper_pos"], dtype=np.float64)
         behind = obj - self.offset * self.direction
         if self._phase == "hover":
-            target = behind + _up(self.hover)
-            if np.linalg.norm(target - grip) < self.tolerance:
-                self._phase = "descend"
-            return _toward(target, grip, self.gain, CLOSE)
+            return self._reach(behind + _up(self.hover), grip, CLOSE, then="descend")
         if self._phase == "descend":
-            target = behind + _up(self.push_height)
-            if np.linalg.norm(target - grip) < self.tolerance:
-                self._phase = "push"
-            return _toward(target, grip, self.gain, CLOSE)
+            return self._reach(behind + _up(self.push_height), grip, CLOSE, then="push")
         # Chase a point just ahead of the object's centre, aligned with it across the push
         # direction, so the object cannot slip sideways; hold once it has passed the goal.
         axis = int(np.argmax(np.abs(self.direction)))
