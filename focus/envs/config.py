@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from focus.config import CONFIG_DIR, merge, read_yaml
 from focus.errors import ConfigError, UnknownEnvError
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
 ENVS_FILE = CONFIG_DIR / "envs.yaml"
 
 
@@ -50,11 +47,8 @@ _TASK_KINDS = {"push", "lift", "turn"}
 
 
 def _load_raw(path: Path) -> dict[str, Any]:
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f"cannot read env config {path}: {err}") from err
-    if not isinstance(raw, dict) or set(raw) != _TOP_KEYS:
+    raw = read_yaml(path)
+    if set(raw) != _TOP_KEYS:
         raise ConfigError(f"{path}: top-level keys must be exactly {sorted(_TOP_KEYS)}")
     return raw
 
@@ -62,18 +56,6 @@ def _load_raw(path: Path) -> dict[str, Any]:
 def env_names(path: Path = ENVS_FILE) -> list[str]:
     """The registered environment names, in config order."""
     return list(_load_raw(path)["envs"])
-
-
-def _merge(base: dict[str, Any], overrides: dict[str, Any], where: str) -> dict[str, Any]:
-    merged = copy.deepcopy(base)
-    for key, value in overrides.items():
-        if key not in merged:
-            raise ConfigError(f"unknown env setting '{where}{key}'; known: {sorted(merged)}")
-        if isinstance(merged[key], dict) and isinstance(value, dict):
-            merged[key] = _merge(merged[key], value, f"{where}{key}.")
-        else:
-            merged[key] = value
-    return merged
 
 
 def load_env_config(name: str, overrides: dict[str, Any] | None = None) -> EnvConfig:
@@ -87,7 +69,7 @@ def load_env_config(name: str, overrides: dict[str, Any] | None = None) -> EnvCo
     if simulator not in ("robosuite", "maniskill"):
         raise ConfigError(f"env '{name}': simulator must be robosuite or maniskill")
     flat = {**raw["common"], **raw[simulator], **env}
-    flat = _merge(flat, overrides or {}, "")
+    flat = merge(flat, overrides or {})
     _validate(name, flat)
     sim = {k: v for k, v in flat.items() if k not in _COMMON_KEYS | _ENV_KEYS | {"areas"}}
     return EnvConfig(

@@ -1,0 +1,2 @@
+# DreamerV2: no exploration bonus; acts with the task actor everywhere.
+name: dreamer

@@ -1,0 +1,2 @@
+# Size preset `paper`: the values of base.yaml (SPEC), unchanged.
+{}

@@ -1,0 +1,165 @@
+"""The agent shared by FOCUS, Dreamer, P2E and APT: a world model, a `task` actor-critic on
+the predicted reward and, for the explorers, an `expl` actor-critic on an exploration reward.
+Subclasses only say which exploration reward (and any extra module it trains)."""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from torch import nn
+
+from focus.agents.actor_critic import ActorCritic, frozen, make_optimizer
+from focus.agents.config import AgentConfig
+from focus.agents.world_model import WorldModel
+from focus.nets.rssm import State
+
+Mode = Literal["explore", "task", "eval"]
+PolicyState = tuple[State, torch.Tensor] | None
+_OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+class Agent:
+    def __init__(self, obs_space: Any, act_space: Any, cfg: AgentConfig) -> None:
+        self.cfg = cfg
+        self.device = resolve_device(cfg.device)
+        use_bf16 = cfg.precision == "bf16" or (
+            cfg.precision == "auto" and self.device.type == "cuda"
+        )
+        self.amp_dtype = torch.bfloat16 if use_bf16 else None
+        image_size = obs_space["rgb"].shape[0]
+        proprio_dim = obs_space["proprio"].shape[0]
+        objects = int(np.max(obs_space["segmentation"].high))
+        self.action_dim = int(act_space.shape[0])
+        self.wm = WorldModel(image_size, proprio_dim, objects, self.action_dim, cfg).to(self.device)
+        self.model_opt = make_optimizer(self.wm.parameters(), cfg.model_opt)
+        feature = self.wm.rssm.feature_dim
+        self.task = ActorCritic(feature, self.action_dim, cfg.ac, cfg.ac.entropy_task)
+        self.task.to(self.device)
+        self.expl: ActorCritic | None = None
+        if cfg.exploration.kind != "none":
+            self.expl = ActorCritic(feature, self.action_dim, cfg.ac, cfg.ac.entropy_expl)
+            self.expl.to(self.device)
+        self.build_extras()
+        if cfg.compile:
+            self._compile()
+        self.updates = 0
+
+    # Hooks for the exploration agents.
+    def build_extras(self) -> None:
+        """Builds modules beyond the world model and actor-critics (P2E's ensemble)."""
+
+    def exploration_reward(
+        self, features: torch.Tensor, states: State, actions: torch.Tensor
+    ) -> torch.Tensor:
+        raise NotImplementedError(f"{type(self).__name__} has no exploration reward")
+
+    def train_extras(
+        self, post: State, embed: torch.Tensor, batch: dict[str, torch.Tensor]
+    ) -> dict[str, torch.Tensor]:
+        return {}
+
+    def extra_state(self) -> dict:
+        return {}
+
+    def load_extra_state(self, state: dict) -> None:
+        """Restores what `extra_state` saved."""
+
+    def _compile(self) -> None:
+        self.wm.cnn.compile()
+        decoder = self.wm.image_decoder or self.wm.objects
+        assert decoder is not None
+        decoder.compile()
+
+    def _autocast(self) -> contextlib.AbstractContextManager:
+        if self.amp_dtype is None:
+            return contextlib.nullcontext()
+        return torch.autocast(self.device.type, dtype=self.amp_dtype)
+
+    def _tensors(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+        return {k: torch.as_tensor(v, device=self.device) for k, v in batch.items()}
+
+    def update(self, batch: dict[str, Any]) -> dict[str, float]:
+        """One update: world model, then both actor-critics from every posterior state."""
+        data = self._tensors(batch)
+        data["action"] = data["action"].float()
+        data["reward"] = data["reward"].float()
+        with self._autocast():
+            out = self.wm.loss(data)
+        self.model_opt.zero_grad(set_to_none=True)
+        out.loss.backward()
+        grad_norm = nn.utils.clip_grad_norm_(self.wm.parameters(), self.cfg.model_opt.clip)
+        self.model_opt.step()
+        metrics = {**out.metrics, "model_grad_norm": grad_norm}
+        post = out.post.detach()
+        with frozen(self.wm), self._autocast():
+            task = self.task.update(self.wm.rssm, post, lambda f, s, a: self.wm.reward(f))
+            metrics.update({f"task_{k}": v for k, v in task.items()})
+            if self.expl is not None:
+                expl = self.expl.update(self.wm.rssm, post, self.exploration_reward)
+                metrics.update({f"expl_{k}": v for k, v in expl.items()})
+        metrics.update(self.train_extras(post, out.embed, data))
+        self.updates += 1
+        return {k: float(v.detach()) for k, v in metrics.items()}
+
+    @torch.no_grad()
+    def policy(
+        self, obs: dict[str, Any], state: PolicyState, mode: Mode
+    ) -> tuple[np.ndarray, PolicyState]:
+        """Action for one observation (or a batch of them). `state` None starts an episode.
+        explore: the exploration actor (the task actor for Dreamer), sampled; task: the task
+        actor, sampled; eval: the task actor's mean."""
+        data = self._tensors({k: obs[k] for k in _OBS_KEYS})
+        single = data["rgb"].ndim == 3
+        if single:
+            data = {k: v[None] for k, v in data.items()}
+        batch = data["rgb"].shape[0]
+        if state is None:
+            latent = self.wm.rssm.initial(batch, self.device)
+            prev_action = torch.zeros(batch, self.action_dim, device=self.device)
+            is_first = torch.ones(batch, device=self.device)
+        else:
+            latent, prev_action = state
+            is_first = torch.zeros(batch, device=self.device)
+        with self._autocast():
+            embed = self.wm.encode(self.wm.image(data["rgb"], data["depth"]), data["proprio"])
+            latent, _ = self.wm.rssm.obs_step(latent, prev_action, embed, is_first)
+            actor = self.expl if mode == "explore" and self.expl is not None else self.task
+            dist = actor.policy(latent.feature())
+            action = dist.mode() if mode == "eval" else dist.rsample()
+        action = action.float().clamp(-1.0, 1.0)
+        out = action[0] if single else action
+        return out.cpu().numpy(), (latent, action)
+
+    def state_dict(self) -> dict[str, Any]:
+        state = {
+            "wm": self.wm.state_dict(),
+            "model_opt": self.model_opt.state_dict(),
+            "task": self.task.state_dict(),
+            "task_opt": self.task.optimizer_state(),
+            "updates": self.updates,
+            "extras": self.extra_state(),
+        }
+        if self.expl is not None:
+            state["expl"] = self.expl.state_dict()
+            state["expl_opt"] = self.expl.optimizer_state()
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.wm.load_state_dict(state["wm"])
+        self.model_opt.load_state_dict(state["model_opt"])
+        self.task.load_state_dict(state["task"])
+        self.task.load_optimizer_state(state["task_opt"])
+        if self.expl is not None:
+            self.expl.load_state_dict(state["expl"])
+            self.expl.load_optimizer_state(state["expl_opt"])
+        self.load_extra_state(state["extras"])
+        self.updates = int(state["updates"])

@@ -1,0 +1,64 @@
+"""FOCUS's object-centric decoder: object latents, object decoder, and their two losses.
+
+Object i in 0..N (N = the background, the "special object") gets the latent
+s^i = extractor([feature, one-hot(i)]); the decoder maps every latent, in one batched call,
+to a masked RGB-D reconstruction and one mask logit per pixel.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from focus.agents.config import ObjectModelConfig
+from focus.nets.layers import MLP, ConvDecoder
+
+
+class ObjectModel(nn.Module):
+    def __init__(
+        self, feature_dim: int, slots: int, config: ObjectModelConfig, kernels: tuple[int, ...]
+    ) -> None:
+        super().__init__()
+        self.slots = slots
+        self.extractor = MLP(
+            feature_dim + slots, config.latent, config.extractor.layers, config.extractor.units
+        )
+        self.decoder = ConvDecoder(config.latent, 5, config.decoder_depth, kernels)
+        self.register_buffer("one_hot", torch.eye(slots), persistent=False)
+
+    def latents(self, feature: torch.Tensor) -> torch.Tensor:
+        """(..., F) -> (..., slots, latent)."""
+        lead = feature.shape[:-1]
+        expanded = feature[..., None, :].expand(*lead, self.slots, feature.shape[-1])
+        ids = self.one_hot.expand(*lead, self.slots, self.slots)
+        return self.extractor(torch.cat([expanded, ids], -1))
+
+    def decode(self, latents: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(..., slots, latent) -> RGB-D (..., slots, 4, H, W) and mask logits (..., slots, H, W),
+        all slots folded into the batch of one decoder call."""
+        out = self.decoder(latents)
+        return out[..., :4, :, :], out[..., 4, :, :]
+
+
+def mask_loss(logits: torch.Tensor, segmentation: torch.Tensor) -> torch.Tensor:
+    """Per-pixel softmax cross-entropy over the slots against the true object id; summed over
+    pixels, averaged over the leading dims. logits (..., slots, H, W), segmentation (..., H, W)."""
+    slots, height, width = logits.shape[-3:]
+    flat_logits = logits.reshape(-1, slots, height, width).float()
+    flat_target = segmentation.reshape(-1, height, width).long()
+    per_pixel = F.cross_entropy(flat_logits, flat_target, reduction="none")
+    return per_pixel.sum((-2, -1)).mean()
+
+
+def masked_recon_loss(
+    prediction: torch.Tensor, image: torch.Tensor, segmentation: torch.Tensor
+) -> torch.Tensor:
+    """Unit-Gaussian NLL of m^i * prediction^i against m^i * image, summed over pixels and
+    channels, averaged over slots and leading dims. prediction (..., slots, C, H, W),
+    image (..., C, H, W), segmentation (..., H, W)."""
+    slots = prediction.shape[-4]
+    masks = F.one_hot(segmentation.long(), slots).movedim(-1, -3).to(prediction.dtype)
+    masks = masks[..., None, :, :]  # (..., slots, 1, H, W)
+    error = masks * (prediction - image[..., None, :, :, :])
+    return (0.5 * error.float() ** 2).sum((-3, -2, -1)).mean()

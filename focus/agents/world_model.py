@@ -1,0 +1,105 @@
+"""Dreamer's world model: encoder, RSSM, proprio and reward heads, and either the global
+RGB-D image decoder (Dreamer) or FOCUS's object model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+from focus.agents.config import AgentConfig
+from focus.agents.object_model import ObjectModel, mask_loss, masked_recon_loss
+from focus.nets.dists import categorical_kl, unit_gaussian_nll
+from focus.nets.layers import MLP, ConvDecoder, ConvEncoder
+from focus.nets.rssm import RSSM, State
+
+
+@dataclass
+class WorldModelOutput:
+    loss: torch.Tensor
+    post: State  # (B, T, ...)
+    embed: torch.Tensor  # (B, T, E)
+    metrics: dict[str, torch.Tensor]
+
+
+def kl_loss(post: State, prior: State, rep: float, dyn: float, free: float) -> torch.Tensor:
+    """Balanced KL: rep * max(KL(post || sg prior), free) + dyn * max(KL(sg post || prior),
+    free), each averaged over batch and time before the free-nats clamp."""
+    rep_kl = categorical_kl(post.logits, prior.logits.detach()).mean()
+    dyn_kl = categorical_kl(post.logits.detach(), prior.logits).mean()
+    free_t = torch.tensor(free, device=rep_kl.device)
+    return rep * torch.maximum(rep_kl, free_t) + dyn * torch.maximum(dyn_kl, free_t)
+
+
+class WorldModel(nn.Module):
+    def __init__(
+        self, image_size: int, proprio_dim: int, objects: int, action_dim: int, cfg: AgentConfig
+    ) -> None:
+        super().__init__()
+        self.cfg = cfg
+        enc = cfg.encoder
+        self.cnn = ConvEncoder(4, enc.cnn_depth, enc.cnn_kernels, image_size)
+        self.mlp = MLP(proprio_dim, None, enc.mlp.layers, enc.mlp.units)
+        self.embed_dim = self.cnn.out_dim + self.mlp.out_dim
+        r = cfg.rssm
+        self.rssm = RSSM(self.embed_dim, action_dim, r.deter, r.hidden, r.stoch, r.classes)
+        feature = self.rssm.feature_dim
+        heads = cfg.heads
+        self.proprio_head = MLP(feature, proprio_dim, heads.layers, heads.units)
+        self.reward_head = MLP(feature, 1, heads.layers, heads.units).zero_output()
+        self.image_decoder: ConvDecoder | None = None
+        self.objects: ObjectModel | None = None
+        if cfg.world_model == "dreamer":
+            self.image_decoder = ConvDecoder(
+                feature, 4, cfg.decoder.cnn_depth, cfg.decoder.cnn_kernels
+            )
+        else:
+            self.objects = ObjectModel(feature, objects + 1, cfg.objects, cfg.decoder.cnn_kernels)
+        lo, hi = enc.depth_range
+        self.register_buffer("depth_lo", torch.tensor(lo), persistent=False)
+        self.register_buffer("depth_hi", torch.tensor(hi), persistent=False)
+
+    def image(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        """uint8 RGB (..., H, W, 3) and metric depth (..., H, W, 1) -> (..., 4, H, W) in
+        [-0.5, 0.5]: RGB / 255 - 0.5 and depth clipped to the range, then scaled."""
+        rgb = rgb.float() / 255.0 - 0.5
+        depth = depth.float().clamp(self.depth_lo, self.depth_hi)
+        depth = (depth - self.depth_lo) / (self.depth_hi - self.depth_lo) - 0.5
+        return torch.cat([rgb, depth], -1).movedim(-1, -3)
+
+    def encode(self, image: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
+        return torch.cat([self.cnn(image), self.mlp(proprio.float())], -1)
+
+    def reward(self, feature: torch.Tensor) -> torch.Tensor:
+        return self.reward_head(feature).squeeze(-1)
+
+    def loss(self, batch: dict[str, torch.Tensor]) -> WorldModelOutput:
+        """batch: rgb (B,T,H,W,3) uint8, depth (B,T,H,W,1), segmentation (B,T,H,W), proprio
+        (B,T,P), action (B,T,A) = the action that led to each observation, reward (B,T),
+        is_first (B,T)."""
+        cfg = self.cfg.loss
+        image = self.image(batch["rgb"], batch["depth"])
+        embed = self.encode(image, batch["proprio"])
+        start = self.rssm.initial(embed.shape[0], embed.device)
+        post, prior = self.rssm.observe(embed, batch["action"], batch["is_first"], start)
+        feature = post.feature()
+        kl = kl_loss(post, prior, cfg.kl_rep, cfg.kl_dyn, cfg.free_nats)
+        proprio = unit_gaussian_nll(self.proprio_head(feature), batch["proprio"], 1).mean()
+        reward_in = feature if self.cfg.reward_grad else feature.detach()
+        reward = unit_gaussian_nll(self.reward(reward_in), batch["reward"], 0).mean()
+        metrics = {"kl": kl, "proprio_loss": proprio, "reward_loss": reward}
+        loss = kl + cfg.proprio * proprio + cfg.reward * reward
+        if self.image_decoder is not None:
+            image_loss = unit_gaussian_nll(self.image_decoder(feature), image, 3).mean()
+            metrics["image_loss"] = image_loss
+            loss = loss + cfg.image * image_loss
+        else:
+            assert self.objects is not None
+            rgbd, logits = self.objects.decode(self.objects.latents(feature))
+            masks = mask_loss(logits, batch["segmentation"])
+            recon = masked_recon_loss(rgbd, image, batch["segmentation"])
+            metrics.update(mask_loss=masks, object_recon_loss=recon)
+            loss = loss + cfg.mask * masks + cfg.object_recon * recon
+        metrics["model_loss"] = loss
+        return WorldModelOutput(loss=loss, post=post, embed=embed, metrics=metrics)

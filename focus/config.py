@@ -1,0 +1,111 @@
+"""Typed configuration: YAML blocks merged over a base, then built into frozen dataclasses.
+
+Every key is checked: an unknown key, a missing key or a value of the wrong type raises a
+`ConfigError` that names it (dotted path).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import types
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from focus.errors import ConfigError
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
+
+T = TypeVar("T")
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ConfigError(f"cannot read config {path}: {err}") from err
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    return data
+
+
+def merge(base: dict[str, Any], overrides: dict[str, Any], where: str = "") -> dict[str, Any]:
+    """`base` with `overrides` applied recursively; overriding an unknown key is an error."""
+    merged = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if key not in merged:
+            raise ConfigError(f"unknown config key '{where}{key}'; known: {sorted(merged)}")
+        if isinstance(merged[key], dict) and isinstance(value, dict):
+            merged[key] = merge(merged[key], value, f"{where}{key}.")
+        else:
+            merged[key] = value
+    return merged
+
+
+def _coerce(kind: Any, value: Any, where: str) -> Any:
+    origin = typing.get_origin(kind)
+    if dataclasses.is_dataclass(kind):
+        return build(kind, value, where)
+    if origin is tuple:
+        args = typing.get_args(kind)
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"config key '{where}' must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+        if len(args) != len(value):
+            raise ConfigError(f"config key '{where}' needs {len(args)} items, got {value!r}")
+        pairs = enumerate(zip(args, value, strict=True))
+        return tuple(_coerce(a, v, f"{where}[{i}]") for i, (a, v) in pairs)
+    if origin in (typing.Union, types.UnionType):
+        for option in typing.get_args(kind):
+            try:
+                return _coerce(option, value, where)
+            except ConfigError:
+                continue
+        raise ConfigError(f"config key '{where}' has an invalid value {value!r}")
+    if origin is typing.Literal:
+        if value not in typing.get_args(kind):
+            raise ConfigError(
+                f"config key '{where}' must be one of {list(typing.get_args(kind))}, got {value!r}"
+            )
+        return value
+    if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if kind is type(None) and value is None:
+        return None
+    if kind in (int, str, bool) and type(value) is kind:
+        return value
+    name = getattr(kind, "__name__", kind)
+    raise ConfigError(f"config key '{where}' must be {name}, got {value!r}")
+
+
+def build(cls: type[T], data: Any, where: str = "") -> T:
+    """Builds dataclass `cls` from a mapping, strictly."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"config key '{where or cls.__name__}' must be a mapping")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(data) - names
+    if unknown:
+        raise ConfigError(f"unknown config key(s) {sorted(f'{where}{k}' for k in unknown)}")
+    missing = names - set(data)
+    if missing:
+        raise ConfigError(f"missing config key(s) {sorted(f'{where}{k}' for k in missing)}")
+    values = {name: _coerce(hints[name], data[name], f"{where}{name}") for name in names}
+    return cls(**values)
+
+
+def to_dict(config: Any) -> dict[str, Any]:
+    """A plain, YAML-friendly dict of a config dataclass (tuples become lists)."""
+
+    def plain(value: Any) -> Any:
+        if isinstance(value, tuple | list):
+            return [plain(v) for v in value]
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items()}
+        return value
+
+    return plain(dataclasses.asdict(config))
