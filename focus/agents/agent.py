@@ -5,6 +5,7 @@ Subclasses only say which exploration reward (and any extra module it trains).""
 from __future__ import annotations
 
 import contextlib
+import copy
 from typing import Any, Literal
 
 import numpy as np
@@ -154,6 +155,9 @@ class Agent:
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
+        # Optimisers keep tensors of a loaded state as they are: copy, so that this agent
+        # and the source of `state` never share (and jointly mutate) their Adam moments.
+        state = copy.deepcopy(state)
         self.wm.load_state_dict(state["wm"])
         self.model_opt.load_state_dict(state["model_opt"])
         self.task.load_state_dict(state["task"])

@@ -1,0 +1,114 @@
+"""The four agents on synthetic batches: learning, gradient routing, modes, state round-trip."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from synthetic import batch, spaces
+
+from focus.agents import load_agent_config, make_agent
+from focus.errors import ConfigError
+
+AGENTS = ["focus", "dreamer", "p2e", "apt"]
+
+
+def _agent(name, objects=1, seed=0, **overrides):
+    torch.manual_seed(seed)
+    obs, act = spaces(objects)
+    return make_agent(name, obs, act, load_agent_config(name, "small", overrides))
+
+
+def test_paper_preset_is_the_spec():
+    cfg = load_agent_config("focus", "paper")
+    assert (cfg.batch_size, cfg.batch_length, cfg.ac.horizon) == (32, 32, 15)
+    assert (cfg.rssm.deter, cfg.rssm.stoch, cfg.rssm.classes) == (200, 32, 32)
+    assert (cfg.encoder.cnn_depth, cfg.objects.decoder_depth, cfg.objects.latent) == (48, 72, 512)
+    assert (cfg.model_opt.lr, cfg.ac.actor_opt.lr, cfg.ac.critic_opt.lr) == (3e-4, 8e-5, 8e-5)
+    assert (cfg.ac.discount, cfg.ac.lambda_, cfg.ac.min_std) == (0.99, 0.95, 0.1)
+    assert cfg.exploration.k == 30 and not cfg.reward_grad
+    assert load_agent_config("apt").exploration.k == 12
+    assert load_agent_config("dreamer").ac.entropy_task == 1e-4
+    assert load_agent_config("p2e").exploration.ensemble == 5
+
+
+def test_config_errors_name_the_key():
+    with pytest.raises(ConfigError, match=r"rssm\.detr"):
+        load_agent_config("focus", "small", {"rssm": {"detr": 3}})
+    with pytest.raises(ConfigError, match="valid agents"):
+        load_agent_config("dreamerv3")
+    with pytest.raises(ConfigError, match="precision"):
+        load_agent_config("focus", "small", {"precision": "fp8"})
+
+
+@pytest.mark.parametrize("objects", [1, 2])
+@pytest.mark.parametrize("name", AGENTS)
+def test_update_and_policy_shapes(name, objects):
+    agent = _agent(name, objects)
+    data = batch(2, 4, objects)
+    metrics = agent.update(data)
+    assert all(math.isfinite(v) for v in metrics.values())
+    assert ("expl_actor_loss" in metrics) == (name != "dreamer")
+    obs = {k: data[k][0, 0] for k in ("rgb", "depth", "segmentation", "proprio")}
+    state = None
+    for mode in ("explore", "task", "eval"):
+        action, state = agent.policy(obs, state, mode)
+        assert action.shape == (4,) and action.dtype == np.float32
+        assert np.all(np.abs(action) <= 1)
+    batched = {k: data[k][:, 0] for k in obs}
+    actions, _ = agent.policy(batched, None, "eval")
+    assert actions.shape == (2, 4)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", AGENTS)
+def test_200_updates_reduce_the_world_model_loss(name):
+    agent = _agent(name, objects=2)
+    cfg = agent.cfg
+    data = batch(cfg.batch_size, cfg.batch_length, 2)
+    first = agent.update(data)
+    for _ in range(198):
+        agent.update(data)
+    last = agent.update(data)
+    assert last["model_loss"] < 0.6 * first["model_loss"], (first, last)
+    if name == "focus":
+        uniform = 64 * 64 * math.log(3)
+        assert last["mask_loss"] < 0.5 * uniform
+
+
+@pytest.mark.parametrize(("name", "reaches_encoder"), [("focus", False), ("dreamer", True)])
+def test_reward_gradient_routing(name, reaches_encoder):
+    agent = _agent(name)
+    torch.nn.init.normal_(agent.wm.reward_head[-1].weight)  # zero-initialised otherwise
+    data = {k: torch.as_tensor(v) for k, v in batch(2, 4, 1).items()}
+    out = agent.wm.loss(data)
+    agent.wm.zero_grad(set_to_none=True)
+    out.metrics["reward_loss"].backward()
+    head = [p.grad for p in agent.wm.reward_head.parameters()]
+    assert all(g is not None and g.abs().sum() > 0 for g in head)
+    for module in (agent.wm.cnn, agent.wm.rssm):
+        grads = [p.grad for p in module.parameters()]
+        got = any(g is not None and g.abs().sum() > 0 for g in grads)
+        assert got == reaches_encoder
+
+
+@pytest.mark.parametrize("name", AGENTS)
+def test_state_dict_round_trip(name):
+    data = batch(2, 4, 1, seed=1)
+    obs = {k: data[k][0, 0] for k in ("rgb", "depth", "segmentation", "proprio")}
+    a = _agent(name, seed=0)
+    a.update(data)
+    b = _agent(name, seed=123)
+    b.load_state_dict(a.state_dict())
+    torch.manual_seed(5)
+    act_a, _ = a.policy(obs, None, "explore")
+    torch.manual_seed(5)
+    act_b, _ = b.policy(obs, None, "explore")
+    np.testing.assert_array_equal(act_a, act_b)
+    torch.manual_seed(7)
+    metrics_a = a.update(data)
+    torch.manual_seed(7)
+    metrics_b = b.update(data)
+    assert metrics_a == metrics_b
+    for pa, pb in zip(a.wm.parameters(), b.wm.parameters(), strict=True):
+        torch.testing.assert_close(pa, pb, rtol=0, atol=0)
