@@ -1,0 +1,121 @@
+"""Update cost per agent and size preset on the available device.
+
+Prints, per agent and preset: ms per full update (world model + both actor-critics), ms per
+world-model step alone, peak memory, and the FOCUS / Dreamer full-update ratio per preset.
+Also times the chunked particle-based entropy at M = 16,384 points of 2,304 dims.
+
+    python benchmarks/bench_update.py [--presets paper small] [--repeats 3] [--objects 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from focus.agents import load_agent_config, make_agent
+from focus.agents.entropy import pbe_reward
+
+AGENTS = ("focus", "dreamer", "p2e", "apt")
+
+
+def spaces(objects: int) -> tuple[gym.spaces.Dict, gym.spaces.Box]:
+    obs = gym.spaces.Dict(
+        {
+            "rgb": gym.spaces.Box(0, 255, (64, 64, 3), np.uint8),
+            "depth": gym.spaces.Box(0.0, np.inf, (64, 64, 1), np.float32),
+            "segmentation": gym.spaces.Box(0, objects, (64, 64), np.uint8),
+            "proprio": gym.spaces.Box(-np.inf, np.inf, (25,), np.float32),
+        }
+    )
+    return obs, gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+
+
+def random_batch(batch: int, length: int, objects: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(0)
+    first = np.zeros((batch, length), dtype=bool)
+    first[:, 0] = True
+    return {
+        "rgb": rng.integers(0, 256, (batch, length, 64, 64, 3), dtype=np.uint8),
+        "depth": rng.uniform(0.3, 3.0, (batch, length, 64, 64, 1)).astype(np.float32),
+        "segmentation": rng.integers(0, objects + 1, (batch, length, 64, 64), dtype=np.uint8),
+        "proprio": rng.normal(size=(batch, length, 25)).astype(np.float32),
+        "action": rng.uniform(-1, 1, (batch, length, 4)).astype(np.float32),
+        "reward": rng.normal(size=(batch, length)).astype(np.float32),
+        "is_first": first,
+    }
+
+
+def sync(device: torch.device) -> None:
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
+
+
+def peak_mb(device: torch.device) -> float:
+    if device.type == "cuda":
+        return torch.cuda.max_memory_allocated(device) / 2**20
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def measure(name: str, preset: str, objects: int, repeats: int) -> tuple[float, float, float]:
+    cfg = load_agent_config(name, preset)
+    obs, act = spaces(objects)
+    agent = make_agent(name, obs, act, cfg)
+    device = agent.device
+    if device.type == "cuda":
+        torch.cuda.reset_peak_memory_stats(device)
+    data = random_batch(cfg.batch_size, cfg.batch_length, objects)
+    agent.update(data)  # warm-up
+    sync(device)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        agent.update(data)
+    sync(device)
+    full = (time.perf_counter() - start) / repeats * 1000
+    tensors = {k: torch.as_tensor(v, device=device) for k, v in data.items()}
+    start = time.perf_counter()
+    for _ in range(repeats):
+        with agent._autocast():
+            out = agent.wm.loss(tensors)
+        agent.model_opt.zero_grad(set_to_none=True)
+        out.loss.backward()
+        agent.model_opt.step()
+    sync(device)
+    model = (time.perf_counter() - start) / repeats * 1000
+    return full, model, peak_mb(device)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--presets", nargs="+", default=["paper", "small"])
+    parser.add_argument("--agents", nargs="+", default=list(AGENTS))
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--objects", type=int, default=2)
+    args = parser.parse_args()
+    device = "cuda" if torch.cuda.is_available() else f"cpu ({torch.get_num_threads()} threads)"
+    print(f"device: {device}; objects: {args.objects}; peak memory: CUDA allocator or process RSS")
+    print(f"{'agent':<8} {'preset':<6} {'update ms':>10} {'wm step ms':>11} {'peak MB':>9}")
+    for preset in args.presets:
+        full = {}
+        for name in args.agents:
+            full[name], model, peak = measure(name, preset, args.objects, args.repeats)
+            print(f"{name:<8} {preset:<6} {full[name]:>10.1f} {model:>11.1f} {peak:>9.0f}")
+        if "focus" in full and "dreamer" in full:
+            print(f"FOCUS / Dreamer update ratio ({preset}): {full['focus'] / full['dreamer']:.2f}")
+    points = torch.randn(16384, 2304, device="cuda" if torch.cuda.is_available() else "cpu")
+    before = peak_mb(points.device)
+    start = time.perf_counter()
+    pbe_reward(points, k=30, budget_mb=64)
+    sync(points.device)
+    print(
+        f"PBE M=16384 D=2304 k=30: {(time.perf_counter() - start) * 1000:.0f} ms, "
+        f"peak memory +{peak_mb(points.device) - before:.0f} MB"
+    )
+
+
+if __name__ == "__main__":
+    main()
