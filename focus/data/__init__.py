@@ -1,0 +1,5 @@
+"""Experience storage."""
+
+from focus.data.replay import Replay
+
+__all__ = ["Replay"]

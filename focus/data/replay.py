@@ -1,0 +1,160 @@
+"""Disk-backed replay: completed episodes on disk, only an index in RAM.
+
+Each completed episode is written as one directory of raw `.npy` files (uint8 images and
+masks, float16 depth, float32 vectors), under a temporary name first and then renamed, so a
+crash loses at most the episode in progress. Sampling reads only the needed rows of each file
+with `os.pread` (no memory map), so resident memory does not grow with the buffer.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+STORED_DTYPES = {
+    "rgb": np.uint8,
+    "segmentation": np.uint8,
+    "depth": np.float16,
+    "proprio": np.float32,
+    "action": np.float32,
+    "reward": np.float32,
+    "is_first": np.bool_,
+}
+_EPISODE_PREFIX = "ep_"
+_TMP_SUFFIX = ".tmp"
+
+
+@dataclass
+class _Column:
+    """Where one key's rows of one episode lie in its `.npy` file."""
+
+    path: Path
+    offset: int
+    row_shape: tuple[int, ...]
+    dtype: np.dtype
+
+    @property
+    def row_bytes(self) -> int:
+        return int(np.prod(self.row_shape, dtype=np.int64)) * self.dtype.itemsize
+
+    def read(self, start: int, length: int, fd: int) -> np.ndarray:
+        size = self.row_bytes * length
+        data = os.pread(fd, size, self.offset + self.row_bytes * start)
+        return np.frombuffer(data, dtype=self.dtype).reshape(length, *self.row_shape)
+
+
+def _column(path: Path) -> tuple[_Column, int]:
+    with path.open("rb") as f:
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+        else:
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(f)
+        offset = f.tell()
+    if fortran:
+        raise ValueError(f"{path}: Fortran-ordered arrays are not supported")
+    return _Column(path, offset, tuple(shape[1:]), np.dtype(dtype)), int(shape[0])
+
+
+class Replay:
+    """`add(step)` one step at a time (the step dict holds the observation keys, `action`
+    that led to it, `reward`, `is_first`, and `is_last` to close the episode);
+    `sample(batch, length)` uniform sequences that never cross episode boundaries.
+    `capacity` is in steps; the oldest episodes are deleted beyond it."""
+
+    def __init__(self, directory: Path | str, capacity: int) -> None:
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        self.capacity = capacity
+        self._current: dict[str, list[np.ndarray]] = {}
+        self._episodes: list[tuple[str, int]] = []  # (name, length)
+        self._columns: dict[str, dict[str, _Column]] = {}
+        self._fds: dict[Path, int] = {}
+        for leftover in self.directory.glob(f"*{_TMP_SUFFIX}"):
+            shutil.rmtree(leftover)
+        for path in sorted(self.directory.glob(f"{_EPISODE_PREFIX}*")):
+            self._index(path.name)
+        self._next_id = 1 + max(
+            (int(n[len(_EPISODE_PREFIX) :]) for n, _ in self._episodes), default=-1
+        )
+
+    @property
+    def steps(self) -> int:
+        return sum(length for _, length in self._episodes)
+
+    @property
+    def episodes(self) -> int:
+        return len(self._episodes)
+
+    def _index(self, name: str) -> None:
+        columns, lengths = {}, set()
+        for key in STORED_DTYPES:
+            columns[key], length = _column(self.directory / name / f"{key}.npy")
+            lengths.add(length)
+        if len(lengths) != 1:
+            raise ValueError(f"{self.directory / name}: keys have different lengths {lengths}")
+        self._columns[name] = columns
+        self._episodes.append((name, lengths.pop()))
+
+    def add(self, step: dict[str, Any]) -> None:
+        for key, dtype in STORED_DTYPES.items():
+            self._current.setdefault(key, []).append(np.asarray(step[key], dtype=dtype))
+        if step.get("is_last", False):
+            self._flush()
+
+    def _flush(self) -> None:
+        name = f"{_EPISODE_PREFIX}{self._next_id:08d}"
+        self._next_id += 1
+        tmp = self.directory / f"{name}{_TMP_SUFFIX}"
+        tmp.mkdir()
+        for key, rows in self._current.items():
+            np.save(tmp / f"{key}.npy", np.stack(rows))
+        with (tmp / "meta.json").open("w") as f:
+            json.dump({"length": len(self._current["reward"])}, f)
+        os.replace(tmp, self.directory / name)
+        self._current = {}
+        self._index(name)
+        self._evict()
+
+    def _evict(self) -> None:
+        while self.steps > self.capacity and len(self._episodes) > 1:
+            name, _ = self._episodes.pop(0)
+            for column in self._columns.pop(name).values():
+                fd = self._fds.pop(column.path, None)
+                if fd is not None:
+                    os.close(fd)
+            shutil.rmtree(self.directory / name)
+
+    def _fd(self, path: Path) -> int:
+        fd = self._fds.get(path)
+        if fd is None:
+            fd = self._fds[path] = os.open(path, os.O_RDONLY)
+        return fd
+
+    def sample(self, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """(batch, length, ...) arrays; depth comes back as float32."""
+        lengths = np.array([n for _, n in self._episodes])
+        windows = np.maximum(lengths - length + 1, 0)
+        if windows.sum() == 0:
+            raise ValueError(f"no episode of at least {length} steps in the replay")
+        chosen = rng.choice(len(lengths), size=batch, p=windows / windows.sum())
+        out: dict[str, list[np.ndarray]] = {key: [] for key in STORED_DTYPES}
+        for index in chosen:
+            name = self._episodes[index][0]
+            start = int(rng.integers(windows[index]))
+            for key, column in self._columns[name].items():
+                out[key].append(column.read(start, length, self._fd(column.path)))
+        result = {key: np.stack(rows) for key, rows in out.items()}
+        result["depth"] = result["depth"].astype(np.float32)
+        return result
+
+    def close(self) -> None:
+        for fd in self._fds.values():
+            os.close(fd)
+        self._fds.clear()

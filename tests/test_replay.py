@@ -1,0 +1,101 @@
+"""Disk-backed replay: reopening, episode boundaries, eviction, bounded memory."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from focus.data import Replay
+
+
+def _step(episode: int, t: int, last: bool, rng: np.random.Generator) -> dict:
+    return {
+        "rgb": rng.integers(0, 256, (64, 64, 3), dtype=np.uint8),
+        "depth": rng.uniform(0.3, 3.0, (64, 64, 1)).astype(np.float32),
+        "segmentation": rng.integers(0, 3, (64, 64), dtype=np.uint8),
+        "proprio": np.full(25, t, dtype=np.float32),
+        "action": rng.uniform(-1, 1, 4).astype(np.float32),
+        "reward": float(episode),
+        "is_first": t == 0,
+        "is_last": last,
+    }
+
+
+def _fill(replay: Replay, episodes: int, length: int, seed: int = 0) -> None:
+    rng = np.random.default_rng(seed)
+    for e in range(episodes):
+        for t in range(length):
+            replay.add(_step(e, t, t == length - 1, rng))
+
+
+def test_reopen_restores_identical_episodes(tmp_path):
+    replay = Replay(tmp_path, capacity=10_000)
+    _fill(replay, 3, 20)
+    a = replay.sample(8, 10, np.random.default_rng(1))
+    replay.close()
+    reopened = Replay(tmp_path, capacity=10_000)
+    assert (reopened.episodes, reopened.steps) == (3, 60)
+    b = reopened.sample(8, 10, np.random.default_rng(1))
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
+    assert a["rgb"].dtype == np.uint8 and a["depth"].dtype == np.float32
+    assert a["rgb"].shape == (8, 10, 64, 64, 3)
+
+
+def test_sequences_never_cross_episode_boundaries(tmp_path):
+    replay = Replay(tmp_path, capacity=10_000)
+    rng = np.random.default_rng(0)
+    for e, length in enumerate([12, 30, 9, 25]):
+        for t in range(length):
+            replay.add(_step(e, t, t == length - 1, rng))
+    batch = replay.sample(256, 10, np.random.default_rng(2))
+    assert (batch["reward"] == batch["reward"][:, :1]).all()  # one episode per sequence
+    assert not (batch["reward"] == 2).any()  # the 9-step episode is too short
+    steps = batch["proprio"][..., 0]
+    assert (np.diff(steps, axis=1) == 1).all()  # consecutive steps
+    assert (batch["is_first"] == (steps == 0)).all()
+
+
+def test_crash_loses_only_the_episode_in_progress(tmp_path):
+    replay = Replay(tmp_path, capacity=10_000)
+    _fill(replay, 2, 15)
+    rng = np.random.default_rng(0)
+    for t in range(7):
+        replay.add(_step(9, t, False, rng))
+    (tmp_path / "ep_00000099.tmp").mkdir()  # a write interrupted half-way
+    reopened = Replay(tmp_path, capacity=10_000)
+    assert (reopened.episodes, reopened.steps) == (2, 30)
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_capacity_evicts_oldest(tmp_path):
+    replay = Replay(tmp_path, capacity=50)
+    _fill(replay, 6, 20)
+    assert replay.steps <= 50 and replay.episodes == 2
+    batch = replay.sample(64, 5, np.random.default_rng(0))
+    assert set(np.unique(batch["reward"])) == {4.0, 5.0}
+
+
+@pytest.mark.slow
+def test_resident_memory_stays_bounded(tmp_path):
+    """120 episodes of 126 steps (~370 MB on disk): RSS grows by far less."""
+    code = f"""
+import resource, numpy as np, sys
+sys.path.insert(0, {str(__file__.rsplit("/", 1)[0])!r})
+from test_replay import _fill
+from focus.data import Replay
+replay = Replay({str(tmp_path)!r}, capacity=10**7)
+_fill(replay, 5, 126)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+_fill(replay, 115, 126, seed=1)
+rng = np.random.default_rng(0)
+for _ in range(20):
+    replay.sample(32, 32, rng)
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print((after - before) / 1024)
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    grown_mb = float(result.stdout.split()[-1])
+    assert grown_mb < 120, f"RSS grew by {grown_mb:.0f} MB"
