@@ -35,6 +35,58 @@ def _assets(args: argparse.Namespace) -> None:
         raise FocusError(f"assets missing under {asset_root()}; run `focus assets download`")
 
 
+def _parse_overrides(pairs: list[str]) -> dict:
+    """`a.b=value` pairs (values parsed as YAML) -> a nested dict."""
+    import yaml
+
+    overrides: dict = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise FocusError(f"--set needs KEY=VALUE, got '{pair}'")
+        node = overrides
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = yaml.safe_load(value)
+    return overrides
+
+
+def _train(args: argparse.Namespace) -> None:
+    from focus.runner.loop import RunSpec, run_stage
+
+    summary = run_stage(
+        RunSpec(
+            stage=args.command,
+            env=args.env,
+            agent=args.agent,
+            seed=args.seed,
+            run_dir=Path(args.run_dir),
+            profile=args.profile,
+            task=args.task,
+            source=Path(args.source) if getattr(args, "source", None) else None,
+            run_overrides=_parse_overrides(args.set),
+            agent_overrides=_parse_overrides(args.agent_set),
+        )
+    )
+    print(f"{args.command} done: {summary['frames']} frames, {summary['episodes']} episodes")
+
+
+def _add_training(sub, stage: str, help_text: str) -> None:
+    parser = sub.add_parser(stage, help=help_text)
+    parser.add_argument("--env", required=True)
+    parser.add_argument("--agent", required=True, choices=["focus", "dreamer", "p2e", "apt"])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
+    parser.add_argument("--run-dir", required=True, help="output; rerunning resumes it")
+    parser.add_argument("--task", help="sparse task for the task reward (default: the env's first)")
+    parser.add_argument("--set", action="append", default=[], help="run config KEY=VALUE")
+    parser.add_argument("--agent-set", action="append", default=[], help="agent KEY=VALUE")
+    if stage == "adapt":
+        parser.add_argument("--from", dest="source", required=True, help="exploration run dir")
+    parser.set_defaults(run=_train)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="focus", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -49,6 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     assets.add_argument("action", choices=["check", "download"])
     assets.add_argument("--env", action="append", help="limit to this env (repeatable)")
     assets.set_defaults(run=_assets)
+
+    _add_training(sub, "explore", "exploration stage: act with the exploration actor")
+    _add_training(sub, "adapt", "adaptation stage: continue an exploration run on its task")
+    _add_training(sub, "dense", "dense-task stage: the task actor on the shaped reward")
     return parser
 
 

@@ -66,6 +66,10 @@ def _coerce(kind: Any, value: Any, where: str) -> Any:
             except ConfigError:
                 continue
         raise ConfigError(f"config key '{where}' has an invalid value {value!r}")
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"config key '{where}' must be a mapping, got {value!r}")
+        return dict(value)
     if origin is typing.Literal:
         if value not in typing.get_args(kind):
             raise ConfigError(

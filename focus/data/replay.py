@@ -49,6 +49,13 @@ class _Column:
         return np.frombuffer(data, dtype=self.dtype).reshape(length, *self.row_shape)
 
 
+def _link_or_copy(src: str, dst: str) -> None:
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
+
+
 def _column(path: Path) -> tuple[_Column, int]:
     with path.open("rb") as f:
         version = np.lib.format.read_magic(f)
@@ -66,10 +73,14 @@ class Replay:
     """`add(step)` one step at a time (the step dict holds the observation keys, `action`
     that led to it, `reward`, `is_first`, and `is_last` to close the episode);
     `sample(batch, length)` uniform sequences that never cross episode boundaries.
-    `capacity` is in steps; the oldest episodes are deleted beyond it."""
+    `capacity` is in steps; the oldest episodes are deleted beyond it. `extra_keys` are
+    further float32 scalars stored per step (e.g. one reward per sparse task)."""
 
-    def __init__(self, directory: Path | str, capacity: int) -> None:
+    def __init__(
+        self, directory: Path | str, capacity: int, extra_keys: tuple[str, ...] = ()
+    ) -> None:
         self.directory = Path(directory)
+        self.dtypes = {**STORED_DTYPES, **dict.fromkeys(extra_keys, np.float32)}
         self.directory.mkdir(parents=True, exist_ok=True)
         self.capacity = capacity
         self._current: dict[str, list[np.ndarray]] = {}
@@ -94,7 +105,7 @@ class Replay:
 
     def _index(self, name: str) -> None:
         columns, lengths = {}, set()
-        for key in STORED_DTYPES:
+        for key in self.dtypes:
             columns[key], length = _column(self.directory / name / f"{key}.npy")
             lengths.add(length)
         if len(lengths) != 1:
@@ -103,7 +114,7 @@ class Replay:
         self._episodes.append((name, lengths.pop()))
 
     def add(self, step: dict[str, Any]) -> None:
-        for key, dtype in STORED_DTYPES.items():
+        for key, dtype in self.dtypes.items():
             self._current.setdefault(key, []).append(np.asarray(step[key], dtype=dtype))
         if step.get("is_last", False):
             self._flush()
@@ -124,12 +135,40 @@ class Replay:
 
     def _evict(self) -> None:
         while self.steps > self.capacity and len(self._episodes) > 1:
-            name, _ = self._episodes.pop(0)
-            for column in self._columns.pop(name).values():
-                fd = self._fds.pop(column.path, None)
-                if fd is not None:
-                    os.close(fd)
-            shutil.rmtree(self.directory / name)
+            self._delete(0)
+
+    def _delete(self, index: int) -> None:
+        name, _ = self._episodes.pop(index)
+        for column in self._columns.pop(name).values():
+            fd = self._fds.pop(column.path, None)
+            if fd is not None:
+                os.close(fd)
+        shutil.rmtree(self.directory / name)
+
+    @property
+    def last_id(self) -> int:
+        """Id of the newest stored episode (-1 when empty); a checkpoint records it."""
+        return self._next_id - 1
+
+    def truncate(self, last_id: int) -> None:
+        """Forgets the episode in progress and deletes episodes newer than `last_id`."""
+        self._current = {}
+        while self._episodes and int(self._episodes[-1][0][len(_EPISODE_PREFIX) :]) > last_id:
+            self._delete(len(self._episodes) - 1)
+        self._next_id = last_id + 1
+
+    def link_from(self, source: Path) -> None:
+        """Adds the episodes of another replay directory as hard links (copies when the
+        file system cannot link), in order, under new ids."""
+        for path in sorted(Path(source).glob(f"{_EPISODE_PREFIX}*")):
+            if path.name.endswith(_TMP_SUFFIX):
+                continue
+            name = f"{_EPISODE_PREFIX}{self._next_id:08d}"
+            self._next_id += 1
+            target = self.directory / name
+            shutil.copytree(path, target, copy_function=_link_or_copy)
+            self._index(name)
+        self._evict()
 
     def _fd(self, path: Path) -> int:
         fd = self._fds.get(path)
@@ -144,7 +183,7 @@ class Replay:
         if windows.sum() == 0:
             raise ValueError(f"no episode of at least {length} steps in the replay")
         chosen = rng.choice(len(lengths), size=batch, p=windows / windows.sum())
-        out: dict[str, list[np.ndarray]] = {key: [] for key in STORED_DTYPES}
+        out: dict[str, list[np.ndarray]] = {key: [] for key in self.dtypes}
         for index in chosen:
             name = self._episodes[index][0]
             start = int(rng.integers(windows[index]))

@@ -1,0 +1,16 @@
+# Tiny runs for the pipeline and runtime tests (same code paths, a few hundred frames).
+profile: ci
+agent_preset: small
+explore: {frames: 300}   # 6 episodes of 50 frames
+adapt: {frames: 100}
+dense: {frames: 200}
+seed_frames: 100
+train_every: 50
+eval_every: 200
+eval_episodes: 1
+milestones: [200]
+checkpoint_every: 100
+log_every: 1
+replay_capacity: 10000
+keep_replay: true
+env_overrides: {episode_steps: 25}

@@ -1,0 +1,1 @@
+"""The training runtime: interaction loops, checkpoints, logging."""

@@ -1,0 +1,92 @@
+"""Run outputs: append-only CSV tables, TensorBoard scalars, progress on the terminal."""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+
+class CsvLog:
+    """Rows appended and flushed one at a time; the header is the first row's keys."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._fields: list[str] | None = None
+        if path.exists() and path.stat().st_size > 0:
+            with path.open(newline="") as f:
+                self._fields = next(csv.reader(f))
+
+    def write(self, row: dict[str, Any]) -> None:
+        if self._fields is None:
+            self._fields = list(row)
+            with self.path.open("w", newline="") as f:
+                csv.writer(f).writerow(self._fields)
+        with self.path.open("a", newline="") as f:
+            csv.DictWriter(f, self._fields, extrasaction="ignore").writerow(row)
+
+    def truncate(self, keep: int) -> None:
+        """Keeps the header and the first `keep` rows (resume after a crash)."""
+        if not self.path.exists():
+            return
+        with self.path.open(newline="") as f:
+            rows = list(csv.reader(f))
+        with self.path.open("w", newline="") as f:
+            csv.writer(f).writerows(rows[: keep + 1])
+
+    def rows(self) -> int:
+        if not self.path.exists():
+            return 0
+        with self.path.open(newline="") as f:
+            return max(sum(1 for _ in csv.reader(f)) - 1, 0)
+
+
+class Scalars:
+    """TensorBoard scalars; imported lazily so analysis code never needs TensorBoard."""
+
+    def __init__(self, directory: Path) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self._writer = SummaryWriter(str(directory))
+
+    def write(self, prefix: str, values: dict[str, float], frame: int) -> None:
+        for key, value in values.items():
+            if isinstance(value, int | float) and math.isfinite(value):
+                self._writer.add_scalar(f"{prefix}/{key}", value, frame)
+        self._writer.flush()
+
+    def close(self) -> None:
+        self._writer.close()
+
+
+class Progress:
+    """A one-line bar (frames, frames/s, ETA, last return) on a TTY; log lines otherwise."""
+
+    def __init__(self, label: str, total: int, start: int, stream: TextIO = sys.stderr) -> None:
+        self.label, self.total, self.start = label, total, start
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.began = time.monotonic()
+
+    def update(self, frames: int, last_return: float | None) -> None:
+        elapsed = max(time.monotonic() - self.began, 1e-9)
+        rate = (frames - self.start) / elapsed
+        eta = (self.total - frames) / rate if rate > 0 else math.inf
+        ret = "-" if last_return is None else f"{last_return:.2f}"
+        eta_text = "?" if math.isinf(eta) else time.strftime("%H:%M:%S", time.gmtime(eta))
+        text = (
+            f"{self.label} {frames}/{self.total} frames "
+            f"({100 * frames / self.total:.0f}%) {rate:.1f} frames/s ETA {eta_text} return {ret}"
+        )
+        if self.tty:
+            self.stream.write("\r" + text + "\x1b[K")
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")

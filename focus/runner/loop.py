@@ -1,0 +1,373 @@
+"""The interaction loop of the explore, adapt and dense stages.
+
+A run directory is the unit of work: the same command on the same directory resumes from
+its last checkpoint (taken at episode ends), and a finished run (`summary.json` present) is
+left as it is. Frames are the unit of every budget.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import torch
+import yaml
+
+from focus.agents import load_agent_config, make_agent
+from focus.agents.agent import Agent
+from focus.config import to_dict
+from focus.data import Replay
+from focus.envs import make_env
+from focus.envs.base import ObjectCentricEnv
+from focus.envs.metrics import EpisodeMetrics
+from focus.errors import FocusError
+from focus.runner import checkpoint
+from focus.runner.config import RunConfig, load_run_config
+from focus.runner.logging import CsvLog, Progress, Scalars
+
+Stage = Literal["explore", "adapt", "dense"]
+ACTING_MODE = {"explore": "explore", "adapt": "task", "dense": "task"}
+_OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")
+
+
+class TrainingDivergedError(FocusError):
+    """A loss became NaN or infinite."""
+
+
+@dataclass
+class RunSpec:
+    stage: Stage
+    env: str
+    agent: str
+    seed: int
+    run_dir: Path
+    profile: str
+    task: str | None = None  # sparse task whose reward trains the task head (explore/adapt)
+    source: Path | None = None  # adapt: the exploration run directory
+    run_overrides: dict[str, Any] = field(default_factory=dict)
+    agent_overrides: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Counters:
+    frames: int = 0
+    episodes: int = 0
+    updates: int = 0
+    evals: int = 0
+    train_rows: int = 0
+    credit: int = 0  # frames toward the next update
+    next_eval: int = 0
+    next_checkpoint: int = 0
+
+
+def _reward_key(task: str) -> str:
+    return f"reward_{task}"
+
+
+class Run:
+    def __init__(self, spec: RunSpec) -> None:
+        self.spec = spec
+        self.cfg: RunConfig = load_run_config(spec.profile, spec.run_overrides)
+        self.agent_cfg = load_agent_config(spec.agent, self.cfg.agent_preset, spec.agent_overrides)
+        self.dir = Path(spec.run_dir)
+        self.budget = getattr(self.cfg, spec.stage).frames
+        if spec.stage == "adapt" and spec.source is None:
+            raise FocusError("focus adapt needs --from RUN_DIR, the exploration run to continue")
+
+    # Setup -------------------------------------------------------------------------------
+    def _resolved_config(self, env: ObjectCentricEnv, task: str | None) -> dict[str, Any]:
+        spec = self.spec
+        return {
+            "stage": spec.stage,
+            "env": spec.env,
+            "agent": spec.agent,
+            "seed": spec.seed,
+            "task": task,
+            "source": str(spec.source) if spec.source else None,
+            "run": to_dict(self.cfg),
+            "agent_config": to_dict(self.agent_cfg),
+            "env_config": to_dict(env.config),
+        }
+
+    def _write_config(self, resolved: dict[str, Any]) -> None:
+        path = self.dir / "config.yaml"
+        text = yaml.safe_dump(resolved, sort_keys=False)
+        if path.exists() and yaml.safe_load(path.read_text()) != yaml.safe_load(text):
+            raise FocusError(
+                f"{self.dir} holds a run with another configuration; "
+                "use a new --run-dir or delete the old one"
+            )
+        path.write_text(text)
+
+    # Main loop ---------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        summary_path = self.dir / "summary.json"
+        if summary_path.exists():
+            return json.loads(summary_path.read_text())
+        self.dir.mkdir(parents=True, exist_ok=True)
+        spec = self.spec
+        env = make_env(spec.env, **self.cfg.env_overrides)
+        try:
+            return self._run(env)
+        finally:
+            env.close()
+
+    def _run(self, env: ObjectCentricEnv) -> dict[str, Any]:
+        spec = self.spec
+        task = None if spec.stage == "dense" else (spec.task or env.tasks[0])
+        if task is not None and task not in env.tasks:
+            raise FocusError(f"env {spec.env} has tasks {env.tasks}, not '{task}'")
+        self._write_config(self._resolved_config(env, task))
+        agent = make_agent(spec.agent, env.observation_space, env.action_space, self.agent_cfg)
+        replay = Replay(
+            self.dir / "replay",
+            self.cfg.replay_capacity,
+            extra_keys=tuple(_reward_key(t) for t in env.tasks),
+        )
+        logs = {n: CsvLog(self.dir / f"{n}.csv") for n in ("episodes", "eval", "train")}
+        scalars = Scalars(self.dir / "tb")
+        rng = np.random.default_rng(spec.seed)
+        torch.manual_seed(spec.seed)
+        counters = self._restore(agent, replay, logs, rng)
+        progress = Progress(
+            f"{spec.stage} {spec.env} {spec.agent} seed{spec.seed}", self.budget, counters.frames
+        )
+        began = time.monotonic()
+        last_return = None
+        train_sums: dict[str, float] = {}
+        train_count = 0
+        random_phase = spec.stage != "adapt"
+        try:
+            while counters.frames < self.budget:
+                row, train_sums, train_count = self._episode(
+                    env,
+                    agent,
+                    replay,
+                    rng,
+                    counters,
+                    task,
+                    random_phase,
+                    logs,
+                    scalars,
+                    train_sums,
+                    train_count,
+                )
+                last_return = row["return"]
+                logs["episodes"].write(row)
+                scalars.write("episode", row, counters.frames)
+                if counters.frames >= counters.next_eval:
+                    self._evaluate(env, agent, rng, counters, task, logs, scalars)
+                self._maybe_checkpoint(agent, replay, rng, counters)
+                progress.update(counters.frames, last_return)
+        finally:
+            progress.close()
+            scalars.close()
+            replay.close()
+        summary = self._summary(env, counters, time.monotonic() - began, task)
+        (self.dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        return summary
+
+    def _step_record(
+        self,
+        obs: dict[str, np.ndarray],
+        action: np.ndarray,
+        reward: float,
+        info: dict,
+        first: bool,
+        last: bool,
+    ) -> dict[str, Any]:
+        record = {k: obs[k] for k in _OBS_KEYS}
+        record.update(action=action, reward=reward, is_first=first, is_last=last)
+        for name, value in info["sparse"].items():
+            record[_reward_key(name)] = value
+        return record
+
+    def _episode(
+        self,
+        env,
+        agent: Agent,
+        replay: Replay,
+        rng,
+        counters: Counters,
+        task,
+        random_phase,
+        logs,
+        scalars,
+        train_sums,
+        train_count,
+    ):
+        spec, cfg = self.spec, self.cfg
+        obs, info = env.reset(seed=int(rng.integers(2**31 - 1)))
+        metrics = EpisodeMetrics(env.tasks, env.movable)
+        metrics.reset(info)
+        zero = np.zeros(env.action_space.shape, np.float32)
+        replay.add(
+            self._step_record(
+                obs, zero, 0.0, {"sparse": dict.fromkeys(env.tasks, 0.0)}, True, False
+            )
+        )
+        state = None
+        episode_return = 0.0
+        done = False
+        while not done:
+            if random_phase and counters.frames < cfg.seed_frames:
+                action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+            else:
+                action, state = agent.policy(obs, state, ACTING_MODE[spec.stage])
+            obs, env_reward, terminated, truncated, info = env.step(action)
+            reward = float(env_reward) if task is None else float(info["sparse"][task])
+            episode_return += reward
+            metrics.step(info)
+            done = terminated or truncated
+            replay.add(self._step_record(obs, action, reward, info, False, done))
+            counters.frames += env.config.action_repeat
+            if not random_phase or counters.frames >= cfg.seed_frames:
+                counters.credit += env.config.action_repeat
+            while counters.credit >= cfg.train_every:
+                counters.credit -= cfg.train_every
+                values = self._update(agent, replay, rng, task)
+                if values is None:
+                    break
+                counters.updates += 1
+                for k, v in values.items():
+                    train_sums[k] = train_sums.get(k, 0.0) + v
+                train_count += 1
+                if train_count >= cfg.log_every:
+                    row = {"frame": counters.frames, "updates": counters.updates}
+                    row.update({k: v / train_count for k, v in train_sums.items()})
+                    logs["train"].write(row)
+                    counters.train_rows += 1
+                    scalars.write("train", row, counters.frames)
+                    train_sums, train_count = {}, 0
+        counters.episodes += 1
+        row = {"episode": counters.episodes, "frame": counters.frames, "return": episode_return}
+        row.update(metrics.row())
+        return row, train_sums, train_count
+
+    def _update(self, agent: Agent, replay: Replay, rng, task) -> dict[str, float] | None:
+        length = self.agent_cfg.batch_length
+        try:
+            batch = replay.sample(self.agent_cfg.batch_size, length, rng)
+        except ValueError:
+            return None  # no complete episode long enough yet
+        if task is not None:
+            batch["reward"] = batch[_reward_key(task)]
+        batch = {k: batch[k] for k in (*_OBS_KEYS, "action", "reward", "is_first")}
+        values = agent.update(batch)
+        bad = [k for k, v in values.items() if not math.isfinite(v)]
+        if bad:
+            raise TrainingDivergedError(
+                f"non-finite {', '.join(bad)} at update {agent.updates}; the last good state "
+                f"is {self.dir / 'checkpoints' / checkpoint.LAST} (rerun resumes from it)"
+            )
+        return values
+
+    def _evaluate(self, env, agent: Agent, rng, counters: Counters, task, logs, scalars) -> None:
+        returns, rows = [], []
+        for _ in range(self.cfg.eval_episodes):
+            obs, info = env.reset(seed=int(rng.integers(2**31 - 1)))
+            metrics = EpisodeMetrics(env.tasks, env.movable)
+            metrics.reset(info)
+            state, total, done = None, 0.0, False
+            while not done:
+                action, state = agent.policy(obs, state, "eval")
+                obs, env_reward, terminated, truncated, info = env.step(action)
+                total += float(env_reward) if task is None else float(info["sparse"][task])
+                metrics.step(info)
+                done = terminated or truncated
+            returns.append(total)
+            rows.append(metrics.row())
+        row = {"frame": counters.frames, "return": float(np.mean(returns))}
+        row["return_std"] = float(np.std(returns))
+        for key in rows[0]:
+            row[key] = float(np.mean([r[key] for r in rows]))
+        logs["eval"].write(row)
+        scalars.write("eval", row, counters.frames)
+        counters.evals += 1
+        counters.next_eval += self.cfg.eval_every
+
+    # Checkpoints -------------------------------------------------------------------------
+    def _maybe_checkpoint(self, agent: Agent, replay: Replay, rng, counters: Counters) -> None:
+        milestones = [m for m in self.cfg.milestones if m <= counters.frames]
+        reached = [
+            m for m in milestones if not (self.dir / "checkpoints" / f"frames_{m:09d}.pt").exists()
+        ]
+        due = counters.frames >= counters.next_checkpoint or counters.frames >= self.budget
+        if not (due or reached):
+            return
+        while counters.next_checkpoint <= counters.frames:
+            counters.next_checkpoint += self.cfg.checkpoint_every
+        state = {
+            "agent": agent.state_dict(),
+            "counters": vars(counters).copy(),
+            "numpy_rng": rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+            "replay_last_id": replay.last_id,
+        }
+        checkpoint.save(self.dir / "checkpoints", state, milestone=reached[-1] if reached else None)
+
+    def _restore(self, agent: Agent, replay: Replay, logs, rng) -> Counters:
+        state = checkpoint.load_latest(self.dir / "checkpoints")
+        if state is not None:
+            agent.load_state_dict(state["agent"])
+            counters = Counters(**state["counters"])
+            rng.bit_generator.state = state["numpy_rng"]
+            torch.set_rng_state(state["torch_rng"])
+            replay.truncate(state["replay_last_id"])
+            logs["episodes"].truncate(counters.episodes)
+            logs["eval"].truncate(counters.evals)
+            logs["train"].truncate(counters.train_rows)
+            return counters
+        for log in logs.values():
+            log.truncate(0)
+        replay.truncate(-1)
+        counters = Counters(
+            next_eval=self.cfg.eval_every, next_checkpoint=self.cfg.checkpoint_every
+        )
+        if self.spec.stage == "adapt":
+            self._start_from_exploration(agent, replay)
+        return counters
+
+    def _start_from_exploration(self, agent: Agent, replay: Replay) -> None:
+        source = Path(self.spec.source)
+        if not (source / "summary.json").exists():
+            raise FocusError(f"{source} is not a finished exploration run (no summary.json)")
+        state = checkpoint.load_latest(source / "checkpoints")
+        if state is None:
+            raise FocusError(f"{source} has no checkpoint to adapt from")
+        agent.load_state_dict(state["agent"])
+        if self.cfg.keep_replay:
+            replay.link_from(source / "replay")
+
+    def _summary(self, env, counters: Counters, wall: float, task) -> dict[str, Any]:
+        spec = self.spec
+        import csv
+
+        with (self.dir / "episodes.csv").open(newline="") as f:
+            episodes = list(csv.DictReader(f))
+        found = {
+            t: int(sum(float(r[f"sparse_found_{t}"]) > 0 for r in episodes)) for t in env.tasks
+        }
+        return {
+            "stage": spec.stage,
+            "env": spec.env,
+            "agent": spec.agent,
+            "seed": spec.seed,
+            "task": task,
+            "profile": spec.profile,
+            "frames": counters.frames,
+            "episodes": counters.episodes,
+            "updates": counters.updates,
+            "evaluations": counters.evals,
+            "sparse_found_episodes": found,
+            "wall_seconds_last_session": wall,
+        }
+
+
+def run_stage(spec: RunSpec) -> dict[str, Any]:
+    return Run(spec).run()
