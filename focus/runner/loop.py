@@ -164,6 +164,8 @@ class Run:
                     self._evaluate(env, agent, rng, counters, task, logs, scalars)
                 self._maybe_checkpoint(agent, replay, rng, counters)
                 progress.update(counters.frames, last_return)
+            if counters.next_eval - self.cfg.eval_every < counters.frames:
+                self._evaluate(env, agent, rng, counters, task, logs, scalars)  # final policy
         finally:
             progress.close()
             scalars.close()

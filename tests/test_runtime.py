@@ -1,0 +1,131 @@
+"""The training runtime on the real rs_lift env: run directories, adaptation, resume."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from focus.runner import checkpoint
+from focus.runner.loop import RunSpec, run_stage
+
+pytestmark = pytest.mark.slow
+AGENTS = ["focus", "dreamer", "p2e", "apt"]
+RUN_FILES = ["config.yaml", "episodes.csv", "eval.csv", "train.csv", "summary.json"]
+
+
+def _episodes(run_dir: Path) -> list[dict]:
+    with (run_dir / "episodes.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _check_run_dir(run_dir: Path, frames: int) -> dict:
+    for name in RUN_FILES:
+        assert (run_dir / name).stat().st_size > 0, name
+    assert list((run_dir / "tb").iterdir()), "TensorBoard events"
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["frames"] == frames
+    rows = _episodes(run_dir)
+    assert [int(r["episode"]) for r in rows] == list(range(1, len(rows) + 1))
+    assert int(rows[-1]["frame"]) == frames
+    for key in ("contact", "pos_disp", "ang_disp", "place_up", "place_right", "sparse_found_push"):
+        assert key in rows[0]
+    return summary
+
+
+@pytest.fixture(scope="module")
+def explored(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    dirs = {}
+    for agent in AGENTS:
+        run_dir = root / f"explore_{agent}"
+        run_stage(RunSpec("explore", "rs_lift", agent, 0, run_dir, "ci"))
+        dirs[agent] = run_dir
+    return dirs
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_explore_writes_a_complete_run_directory(explored, agent):
+    summary = _check_run_dir(explored[agent], 300)
+    assert summary["updates"] > 0 and summary["evaluations"] == 2  # at 200 frames and at the end
+    train = (explored[agent] / "train.csv").read_text()
+    assert "model_loss" in train and ("expl_actor_loss" in train) == (agent != "dreamer")
+    assert (explored[agent] / "checkpoints" / "frames_000000200.pt").exists()
+
+
+@pytest.mark.parametrize("agent", AGENTS)
+def test_adapt_continues_every_agent(explored, agent, tmp_path):
+    run_dir = tmp_path / "adapt"
+    summary = run_stage(
+        RunSpec("adapt", "rs_lift", agent, 0, run_dir, "ci", source=explored[agent])
+    )
+    _check_run_dir(run_dir, 100)
+    assert summary["updates"] > 0
+    # The exploration replay came along: its episodes plus the new ones.
+    explored_episodes = len(list((explored[agent] / "replay").glob("ep_*")))
+    assert len(list((run_dir / "replay").glob("ep_*"))) == explored_episodes + summary["episodes"]
+    # A finished run is left as it is.
+    assert (
+        run_stage(RunSpec("adapt", "rs_lift", agent, 0, run_dir, "ci", source=explored[agent]))
+        == summary
+    )
+
+
+@pytest.mark.parametrize("agent", ["focus", "dreamer"])
+def test_dense_runs(agent, tmp_path):
+    run_dir = tmp_path / "dense"
+    run_stage(RunSpec("dense", "rs_lift", agent, 0, run_dir, "ci"))
+    _check_run_dir(run_dir, 200)
+    rewards = [float(r["return"]) for r in _episodes(run_dir)]
+    assert any(r > 0 for r in rewards), "the shaped reward of Lift is positive near the cube"
+
+
+def test_kill_and_resume_loses_and_duplicates_nothing(tmp_path):
+    run_dir = tmp_path / "killed"
+    command = [
+        sys.executable,
+        "-m",
+        "focus.cli",
+        "explore",
+        "--env",
+        "rs_lift",
+        "--agent",
+        "dreamer",
+        "--profile",
+        "ci",
+        "--run-dir",
+        str(run_dir),
+        "--set",
+        "explore.frames=600",
+        "--set",
+        "checkpoint_every=50",
+    ]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline:
+        rows = _episodes(run_dir) if (run_dir / "episodes.csv").exists() else []
+        if len(rows) >= 4:
+            break
+        time.sleep(0.2)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not (run_dir / "summary.json").exists()
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr[-3000:]
+    _check_run_dir(run_dir, 600)
+    assert len(_episodes(run_dir)) == 12
+
+
+def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):
+    checkpoint.save(tmp_path, {"step": torch.tensor(1)})
+    checkpoint.save(tmp_path, {"step": torch.tensor(2)})
+    assert int(checkpoint.load_latest(tmp_path)["step"]) == 2
+    last = tmp_path / checkpoint.LAST
+    last.write_bytes(last.read_bytes()[:20])
+    assert int(checkpoint.load_latest(tmp_path)["step"]) == 1
