@@ -72,6 +72,23 @@ def _train(args: argparse.Namespace) -> None:
     print(f"{args.command} done: {summary['frames']} frames, {summary['episodes']} episodes")
 
 
+def _recon(args: argparse.Namespace) -> None:
+    from focus.runner.recon import write_recon
+
+    errors = write_recon(
+        args.env,
+        Path(args.focus_run),
+        Path(args.dreamer_run),
+        Path(args.out),
+        steps=args.steps,
+        seed=args.seed,
+        columns=args.columns,
+    )
+    for model, values in errors.items():
+        text = ", ".join(f"{k} {v:.4f}" for k, v in values.items())
+        print(f"{model}: masked MSE {text}")
+
+
 def _add_training(sub, stage: str, help_text: str) -> None:
     parser = sub.add_parser(stage, help=help_text)
     parser.add_argument("--env", required=True)
@@ -105,6 +122,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_training(sub, "explore", "exploration stage: act with the exploration actor")
     _add_training(sub, "adapt", "adaptation stage: continue an exploration run on its task")
     _add_training(sub, "dense", "dense-task stage: the task actor on the shaped reward")
+
+    recon = sub.add_parser("recon", help="reconstruction figure rows and per-object errors")
+    recon.add_argument("--env", required=True)
+    recon.add_argument("--focus-run", required=True)
+    recon.add_argument("--dreamer-run", required=True)
+    recon.add_argument("--out", required=True)
+    recon.add_argument("--steps", type=int, default=40, help="agent steps of random actions")
+    recon.add_argument("--columns", type=int, default=8, help="frames shown per row")
+    recon.add_argument("--seed", type=int, default=0)
+    recon.set_defaults(run=_recon)
     return parser
 
 

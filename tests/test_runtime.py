@@ -129,3 +129,19 @@ def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):
     last = tmp_path / checkpoint.LAST
     last.write_bytes(last.read_bytes()[:20])
     assert int(checkpoint.load_latest(tmp_path)["step"]) == 1
+
+
+def test_recon_writes_figure_rows_and_per_object_errors(explored, tmp_path):
+    from focus.runner.recon import write_recon
+
+    errors = write_recon(
+        "rs_lift", explored["focus"], explored["dreamer"], tmp_path, steps=12, seed=0, columns=4
+    )
+    assert (tmp_path / "recon.png").stat().st_size > 10_000
+    with (tmp_path / "recon_error.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert {(r["model"], r["object"]) for r in rows} == {
+        (m, o) for m in ("focus", "dreamer") for o in ("cube", "background")
+    }
+    assert all(0 <= float(r["mse"]) < 1 for r in rows)
+    assert set(errors) == {"focus", "dreamer"}
