@@ -69,6 +69,23 @@ def _reward_key(task: str) -> str:
     return f"reward_{task}"
 
 
+@dataclass
+class _Session:
+    """What one invocation of a run works with."""
+
+    env: ObjectCentricEnv
+    agent: Agent
+    replay: Replay
+    logs: dict[str, CsvLog]
+    scalars: Scalars
+    rng: np.random.Generator
+    task: str | None
+    random_phase: bool  # explore and dense start with `seed_frames` of random actions
+    counters: Counters = field(default_factory=Counters)
+    train_sums: dict[str, float] = field(default_factory=dict)
+    train_count: int = 0
+
+
 class Run:
     def __init__(self, spec: RunSpec) -> None:
         self.spec = spec
@@ -123,163 +140,148 @@ class Run:
         if task is not None and task not in env.tasks:
             raise FocusError(f"env {spec.env} has tasks {env.tasks}, not '{task}'")
         self._write_config(self._resolved_config(env, task))
-        agent = make_agent(spec.agent, env.observation_space, env.action_space, self.agent_cfg)
-        replay = Replay(
-            self.dir / "replay",
-            self.cfg.replay_capacity,
-            extra_keys=tuple(_reward_key(t) for t in env.tasks),
-        )
-        logs = {n: CsvLog(self.dir / f"{n}.csv") for n in ("episodes", "eval", "train")}
-        scalars = Scalars(self.dir / "tb")
-        rng = np.random.default_rng(spec.seed)
         torch.manual_seed(spec.seed)
-        counters = self._restore(agent, replay, logs, rng)
-        progress = Progress(
-            f"{spec.stage} {spec.env} {spec.agent} seed{spec.seed}", self.budget, counters.frames
+        session = _Session(
+            env=env,
+            agent=make_agent(spec.agent, env.observation_space, env.action_space, self.agent_cfg),
+            replay=Replay(
+                self.dir / "replay",
+                self.cfg.replay_capacity,
+                extra_keys=tuple(_reward_key(t) for t in env.tasks),
+            ),
+            logs={n: CsvLog(self.dir / f"{n}.csv") for n in ("episodes", "eval", "train")},
+            scalars=Scalars(self.dir / "tb"),
+            rng=np.random.default_rng(spec.seed),
+            task=task,
+            random_phase=spec.stage != "adapt",
         )
+        self.s = session
+        self._restore()
+        counters = session.counters
+        label = f"{spec.stage} {spec.env} {spec.agent} seed{spec.seed}"
+        progress = Progress(label, self.budget, counters.frames)
         began = time.monotonic()
-        last_return = None
-        train_sums: dict[str, float] = {}
-        train_count = 0
-        random_phase = spec.stage != "adapt"
         try:
             while counters.frames < self.budget:
-                row, train_sums, train_count = self._episode(
-                    env,
-                    agent,
-                    replay,
-                    rng,
-                    counters,
-                    task,
-                    random_phase,
-                    logs,
-                    scalars,
-                    train_sums,
-                    train_count,
-                )
-                last_return = row["return"]
-                logs["episodes"].write(row)
-                scalars.write("episode", row, counters.frames)
+                row = self._episode()
+                session.logs["episodes"].write(row)
+                session.scalars.write("episode", row, counters.frames)
                 if counters.frames >= counters.next_eval:
-                    self._evaluate(env, agent, rng, counters, task, logs, scalars)
-                self._maybe_checkpoint(agent, replay, rng, counters)
-                progress.update(counters.frames, last_return)
+                    self._evaluate()
+                self._maybe_checkpoint()
+                progress.update(counters.frames, row["return"])
             if counters.next_eval - self.cfg.eval_every < counters.frames:
-                self._evaluate(env, agent, rng, counters, task, logs, scalars)  # final policy
+                self._evaluate()  # the final policy
         finally:
             progress.close()
-            scalars.close()
-            replay.close()
+            session.scalars.close()
+            session.replay.close()
         summary = self._summary(env, counters, time.monotonic() - began, task)
         (self.dir / "summary.json").write_text(json.dumps(summary, indent=2))
         return summary
 
-    def _step_record(
+    def _reward(self, env_reward: float, info: dict[str, Any]) -> float:
+        """The stage's reward: the shaped env reward (dense) or the sparse task's."""
+        task = self.s.task
+        return float(env_reward) if task is None else float(info["sparse"][task])
+
+    def _record(
         self,
         obs: dict[str, np.ndarray],
         action: np.ndarray,
         reward: float,
-        info: dict,
+        sparse: dict[str, float],
         first: bool,
         last: bool,
-    ) -> dict[str, Any]:
-        record = {k: obs[k] for k in _OBS_KEYS}
+    ) -> None:
+        record: dict[str, Any] = {k: obs[k] for k in _OBS_KEYS}
         record.update(action=action, reward=reward, is_first=first, is_last=last)
-        for name, value in info["sparse"].items():
-            record[_reward_key(name)] = value
-        return record
+        record.update({_reward_key(name): value for name, value in sparse.items()})
+        self.s.replay.add(record)
 
-    def _episode(
-        self,
-        env,
-        agent: Agent,
-        replay: Replay,
-        rng,
-        counters: Counters,
-        task,
-        random_phase,
-        logs,
-        scalars,
-        train_sums,
-        train_count,
-    ):
-        spec, cfg = self.spec, self.cfg
-        obs, info = env.reset(seed=int(rng.integers(2**31 - 1)))
+    def _episode(self) -> dict[str, Any]:
+        s, cfg = self.s, self.cfg
+        env, counters = s.env, s.counters
+        obs, info = env.reset(seed=int(s.rng.integers(2**31 - 1)))
         metrics = EpisodeMetrics(env.tasks, env.movable)
         metrics.reset(info)
         zero = np.zeros(env.action_space.shape, np.float32)
-        replay.add(
-            self._step_record(
-                obs, zero, 0.0, {"sparse": dict.fromkeys(env.tasks, 0.0)}, True, False
-            )
-        )
+        self._record(obs, zero, 0.0, dict.fromkeys(env.tasks, 0.0), first=True, last=False)
         state = None
         episode_return = 0.0
         done = False
         while not done:
-            if random_phase and counters.frames < cfg.seed_frames:
-                action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+            if s.random_phase and counters.frames < cfg.seed_frames:
+                action = s.rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
             else:
-                action, state = agent.policy(obs, state, ACTING_MODE[spec.stage])
+                action, state = s.agent.policy(obs, state, ACTING_MODE[self.spec.stage])
             obs, env_reward, terminated, truncated, info = env.step(action)
-            reward = float(env_reward) if task is None else float(info["sparse"][task])
+            reward = self._reward(env_reward, info)
             episode_return += reward
             metrics.step(info)
             done = terminated or truncated
-            replay.add(self._step_record(obs, action, reward, info, False, done))
+            self._record(obs, action, reward, info["sparse"], first=False, last=done)
             counters.frames += env.config.action_repeat
-            if not random_phase or counters.frames >= cfg.seed_frames:
+            if not s.random_phase or counters.frames >= cfg.seed_frames:
                 counters.credit += env.config.action_repeat
-            while counters.credit >= cfg.train_every:
-                counters.credit -= cfg.train_every
-                values = self._update(agent, replay, rng, task)
-                if values is None:
-                    break
-                counters.updates += 1
-                for k, v in values.items():
-                    train_sums[k] = train_sums.get(k, 0.0) + v
-                train_count += 1
-                if train_count >= cfg.log_every:
-                    row = {"frame": counters.frames, "updates": counters.updates}
-                    row.update({k: v / train_count for k, v in train_sums.items()})
-                    logs["train"].write(row)
-                    counters.train_rows += 1
-                    scalars.write("train", row, counters.frames)
-                    train_sums, train_count = {}, 0
+            self._train_due()
         counters.episodes += 1
         row = {"episode": counters.episodes, "frame": counters.frames, "return": episode_return}
         row.update(metrics.row())
-        return row, train_sums, train_count
+        return row
 
-    def _update(self, agent: Agent, replay: Replay, rng, task) -> dict[str, float] | None:
-        length = self.agent_cfg.batch_length
+    def _train_due(self) -> None:
+        """Runs the updates the frames since the last one call for (one per `train_every`)."""
+        s, cfg = self.s, self.cfg
+        counters = s.counters
+        while counters.credit >= cfg.train_every:
+            counters.credit -= cfg.train_every
+            values = self._update()
+            if values is None:
+                return
+            counters.updates += 1
+            for key, value in values.items():
+                s.train_sums[key] = s.train_sums.get(key, 0.0) + value
+            s.train_count += 1
+            if s.train_count >= cfg.log_every:
+                row = {"frame": counters.frames, "updates": counters.updates}
+                row.update({k: v / s.train_count for k, v in s.train_sums.items()})
+                s.logs["train"].write(row)
+                s.scalars.write("train", row, counters.frames)
+                counters.train_rows += 1
+                s.train_sums, s.train_count = {}, 0
+
+    def _update(self) -> dict[str, float] | None:
+        s = self.s
         try:
-            batch = replay.sample(self.agent_cfg.batch_size, length, rng)
+            batch = s.replay.sample(self.agent_cfg.batch_size, self.agent_cfg.batch_length, s.rng)
         except ValueError:
             return None  # no complete episode long enough yet
-        if task is not None:
-            batch["reward"] = batch[_reward_key(task)]
+        if s.task is not None:
+            batch["reward"] = batch[_reward_key(s.task)]
         batch = {k: batch[k] for k in (*_OBS_KEYS, "action", "reward", "is_first")}
-        values = agent.update(batch)
+        values = s.agent.update(batch)
         bad = [k for k, v in values.items() if not math.isfinite(v)]
         if bad:
             raise TrainingDivergedError(
-                f"non-finite {', '.join(bad)} at update {agent.updates}; the last good state "
+                f"non-finite {', '.join(bad)} at update {s.agent.updates}; the last good state "
                 f"is {self.dir / 'checkpoints' / checkpoint.LAST} (rerun resumes from it)"
             )
         return values
 
-    def _evaluate(self, env, agent: Agent, rng, counters: Counters, task, logs, scalars) -> None:
+    def _evaluate(self) -> None:
+        s = self.s
+        env, counters = s.env, s.counters
         returns, rows = [], []
         for _ in range(self.cfg.eval_episodes):
-            obs, info = env.reset(seed=int(rng.integers(2**31 - 1)))
+            obs, info = env.reset(seed=int(s.rng.integers(2**31 - 1)))
             metrics = EpisodeMetrics(env.tasks, env.movable)
             metrics.reset(info)
             state, total, done = None, 0.0, False
             while not done:
-                action, state = agent.policy(obs, state, "eval")
+                action, state = s.agent.policy(obs, state, "eval")
                 obs, env_reward, terminated, truncated, info = env.step(action)
-                total += float(env_reward) if task is None else float(info["sparse"][task])
+                total += self._reward(env_reward, info)
                 metrics.step(info)
                 done = terminated or truncated
             returns.append(total)
@@ -288,16 +290,20 @@ class Run:
         row["return_std"] = float(np.std(returns))
         for key in rows[0]:
             row[key] = float(np.mean([r[key] for r in rows]))
-        logs["eval"].write(row)
-        scalars.write("eval", row, counters.frames)
+        s.logs["eval"].write(row)
+        s.scalars.write("eval", row, counters.frames)
         counters.evals += 1
         counters.next_eval += self.cfg.eval_every
 
     # Checkpoints -------------------------------------------------------------------------
-    def _maybe_checkpoint(self, agent: Agent, replay: Replay, rng, counters: Counters) -> None:
-        milestones = [m for m in self.cfg.milestones if m <= counters.frames]
+    def _maybe_checkpoint(self) -> None:
+        s = self.s
+        counters = s.counters
+        folder = self.dir / "checkpoints"
         reached = [
-            m for m in milestones if not (self.dir / "checkpoints" / f"frames_{m:09d}.pt").exists()
+            m
+            for m in self.cfg.milestones
+            if m <= counters.frames and not (folder / f"frames_{m:09d}.pt").exists()
         ]
         due = counters.frames >= counters.next_checkpoint or counters.frames >= self.budget
         if not (due or reached):
@@ -305,46 +311,47 @@ class Run:
         while counters.next_checkpoint <= counters.frames:
             counters.next_checkpoint += self.cfg.checkpoint_every
         state = {
-            "agent": agent.state_dict(),
+            "agent": s.agent.state_dict(),
             "counters": vars(counters).copy(),
-            "numpy_rng": rng.bit_generator.state,
+            "numpy_rng": s.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
-            "replay_last_id": replay.last_id,
+            "replay_last_id": s.replay.last_id,
         }
-        checkpoint.save(self.dir / "checkpoints", state, milestone=reached[-1] if reached else None)
+        checkpoint.save(folder, state, milestone=reached[-1] if reached else None)
 
-    def _restore(self, agent: Agent, replay: Replay, logs, rng) -> Counters:
+    def _restore(self) -> None:
+        """Resumes from the newest checkpoint, dropping what came after it; else starts."""
+        s = self.s
         state = checkpoint.load_latest(self.dir / "checkpoints")
         if state is not None:
-            agent.load_state_dict(state["agent"])
-            counters = Counters(**state["counters"])
-            rng.bit_generator.state = state["numpy_rng"]
+            s.agent.load_state_dict(state["agent"])
+            s.counters = Counters(**state["counters"])
+            s.rng.bit_generator.state = state["numpy_rng"]
             torch.set_rng_state(state["torch_rng"])
-            replay.truncate(state["replay_last_id"])
-            logs["episodes"].truncate(counters.episodes)
-            logs["eval"].truncate(counters.evals)
-            logs["train"].truncate(counters.train_rows)
-            return counters
-        for log in logs.values():
+            s.replay.truncate(state["replay_last_id"])
+            s.logs["episodes"].truncate(s.counters.episodes)
+            s.logs["eval"].truncate(s.counters.evals)
+            s.logs["train"].truncate(s.counters.train_rows)
+            return
+        for log in s.logs.values():
             log.truncate(0)
-        replay.truncate(-1)
-        counters = Counters(
+        s.replay.truncate(-1)
+        s.counters = Counters(
             next_eval=self.cfg.eval_every, next_checkpoint=self.cfg.checkpoint_every
         )
         if self.spec.stage == "adapt":
-            self._start_from_exploration(agent, replay)
-        return counters
+            self._start_from_exploration()
 
-    def _start_from_exploration(self, agent: Agent, replay: Replay) -> None:
+    def _start_from_exploration(self) -> None:
         source = Path(self.spec.source)
         if not (source / "summary.json").exists():
             raise FocusError(f"{source} is not a finished exploration run (no summary.json)")
         state = checkpoint.load_latest(source / "checkpoints")
         if state is None:
             raise FocusError(f"{source} has no checkpoint to adapt from")
-        agent.load_state_dict(state["agent"])
+        self.s.agent.load_state_dict(state["agent"])
         if self.cfg.keep_replay:
-            replay.link_from(source / "replay")
+            self.s.replay.link_from(source / "replay")
 
     def _summary(self, env, counters: Counters, wall: float, task) -> dict[str, Any]:
         spec = self.spec
