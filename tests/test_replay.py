@@ -39,7 +39,7 @@ def test_reopen_restores_identical_episodes(tmp_path):
     b = reopened.sample(8, 10, np.random.default_rng(1))
     for key in a:
         np.testing.assert_array_equal(a[key], b[key])
-    assert a["rgb"].dtype == np.uint8 and a["depth"].dtype == np.float32
+    assert a["rgb"].dtype == np.uint8 and a["depth"].dtype == np.float16
     assert a["rgb"].shape == (8, 10, 64, 64, 3)
 
 

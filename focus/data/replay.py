@@ -43,10 +43,12 @@ class _Column:
     def row_bytes(self) -> int:
         return int(np.prod(self.row_shape, dtype=np.int64)) * self.dtype.itemsize
 
-    def read(self, start: int, length: int, fd: int) -> np.ndarray:
-        size = self.row_bytes * length
-        data = os.pread(fd, size, self.offset + self.row_bytes * start)
-        return np.frombuffer(data, dtype=self.dtype).reshape(length, *self.row_shape)
+    def read_into(self, out: np.ndarray, start: int, fd: int) -> None:
+        """Reads rows start..start+len(out) straight into the contiguous array `out`."""
+        view = memoryview(out).cast("B")
+        done = os.preadv(fd, [view], self.offset + self.row_bytes * start)
+        if done != view.nbytes:
+            raise OSError(f"{self.path}: short read ({done} of {view.nbytes} bytes)")
 
 
 def _link_or_copy(src: str, dst: str) -> None:
@@ -177,21 +179,24 @@ class Replay:
         return fd
 
     def sample(self, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """(batch, length, ...) arrays; depth comes back as float32."""
+        """(batch, length, ...) arrays in their stored dtypes (depth float16: the model
+        converts on its device, which halves the bytes moved here)."""
         lengths = np.array([n for _, n in self._episodes])
         windows = np.maximum(lengths - length + 1, 0)
         if windows.sum() == 0:
             raise ValueError(f"no episode of at least {length} steps in the replay")
         chosen = rng.choice(len(lengths), size=batch, p=windows / windows.sum())
-        out: dict[str, list[np.ndarray]] = {key: [] for key in self.dtypes}
-        for index in chosen:
+        first = self._columns[self._episodes[chosen[0]][0]]
+        out = {
+            key: np.empty((batch, length, *column.row_shape), column.dtype)
+            for key, column in first.items()
+        }
+        for row, index in enumerate(chosen):
             name = self._episodes[index][0]
             start = int(rng.integers(windows[index]))
             for key, column in self._columns[name].items():
-                out[key].append(column.read(start, length, self._fd(column.path)))
-        result = {key: np.stack(rows) for key, rows in out.items()}
-        result["depth"] = result["depth"].astype(np.float32)
-        return result
+                column.read_into(out[key][row], start, self._fd(column.path))
+        return out
 
     def close(self) -> None:
         for fd in self._fds.values():
