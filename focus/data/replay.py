@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ STORED_DTYPES = {
     "is_first": np.bool_,
 }
 _EPISODE_PREFIX = "ep_"
+_OPEN_FILES = 256  # file descriptors kept open (least recently used closed first)
 _TMP_SUFFIX = ".tmp"
 
 
@@ -88,7 +90,7 @@ class Replay:
         self._current: dict[str, list[np.ndarray]] = {}
         self._episodes: list[tuple[str, int]] = []  # (name, length)
         self._columns: dict[str, dict[str, _Column]] = {}
-        self._fds: dict[Path, int] = {}
+        self._fds: OrderedDict[Path, int] = OrderedDict()
         for leftover in self.directory.glob(f"*{_TMP_SUFFIX}"):
             shutil.rmtree(leftover)
         for path in sorted(self.directory.glob(f"{_EPISODE_PREFIX}*")):
@@ -175,7 +177,11 @@ class Replay:
     def _fd(self, path: Path) -> int:
         fd = self._fds.get(path)
         if fd is None:
+            if len(self._fds) >= _OPEN_FILES:
+                os.close(self._fds.popitem(last=False)[1])
             fd = self._fds[path] = os.open(path, os.O_RDONLY)
+        else:
+            self._fds.move_to_end(path)
         return fd
 
     def sample(self, batch: int, length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
