@@ -1,4 +1,26 @@
-# Default profile `quick`: runs on a laptop CPU. Envs that need no downloaded assets.
-profile: quick
+# Default pipeline profile `quick`: the whole pipeline on a laptop CPU (~30 min on 2 cores),
+# on the envs that need no downloaded assets, with the `small` agents. NOT the paper's scale.
+profile: quick                 # run settings: config/runs/quick.yaml
+scale: >-
+  QUICK SCALE: a few thousand frames per run, one seed, small agents, robosuite envs only.
+  It exercises every stage of the paper's protocol; its numbers are not comparable to the
+  paper's (2M-frame exploration, 3 seeds, paper-size agents).
 envs: [rs_lift, rs_stack]
+agents: [focus, dreamer, p2e, apt]
+seeds: [0]
+dense:
+  envs: [rs_lift, rs_stack]
+  agents: [focus, dreamer]
+recon:
+  envs: [rs_lift, rs_stack]
+  steps: 40
+env_notes:
+  ms_faucet: ManiSkill env; needs downloaded assets (focus assets download), not in the quick profile
+  ms_banana: ManiSkill env; needs downloaded assets (focus assets download), not in the quick profile
+  ms_can: ManiSkill env; needs downloaded assets (focus assets download), not in the quick profile
 results: results
+container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
+reports: reports
+resources:
+  train: {gpus: 0, mem_mb: 4000, runtime: 60, threads: 1}
+  light: {gpus: 0, mem_mb: 2000, runtime: 15, threads: 1}

@@ -89,6 +89,22 @@ def _recon(args: argparse.Namespace) -> None:
         print(f"{model}: masked MSE {text}")
 
 
+def _analysis(args: argparse.Namespace) -> None:
+    from focus.analysis import stages
+    from focus.analysis.scope import load_scope
+
+    scope = load_scope(Path(args.config))
+    results, out = Path(args.results), Path(args.out)
+    if args.command == "aggregate":
+        stages.run_aggregate(results, scope, out)
+        print(f"tables and data in {out}")
+    elif args.command == "figures":
+        made = stages.run_figures(results, scope, out)
+        print(f"{len(made)} figure files in {out / 'figures'}")
+    else:
+        print(f"report: {stages.run_report(results, scope, out)}")
+
+
 def _add_training(sub, stage: str, help_text: str) -> None:
     parser = sub.add_parser(stage, help=help_text)
     parser.add_argument("--env", required=True)
@@ -132,6 +148,17 @@ def build_parser() -> argparse.ArgumentParser:
     recon.add_argument("--columns", type=int, default=8, help="frames shown per row")
     recon.add_argument("--seed", type=int, default=0)
     recon.set_defaults(run=_recon)
+
+    for stage, text in (
+        ("aggregate", "run directories -> tidy data and Tables 1 and 2"),
+        ("figures", "the paper's figures as PNG and PDF"),
+        ("report", "REPORT.md: the paper's numbers beside ours"),
+    ):
+        analysis = sub.add_parser(stage, help=text)
+        analysis.add_argument("--results", default="results")
+        analysis.add_argument("--config", default="config/config.yaml", help="pipeline profile")
+        analysis.add_argument("--out", default="reports")
+        analysis.set_defaults(run=_analysis)
     return parser
 
 

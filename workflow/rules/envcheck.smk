@@ -2,10 +2,16 @@ rule envcheck:
     """Env data check: shapes, visible objects, speed; a card per env."""
     input:
         "config/envs.yaml",
+        ENV_CODE,
     output:
         card=f"{RESULTS}/envcheck/{{env}}/card.json",
         image=f"{RESULTS}/envcheck/{{env}}/card.png",
     log:
         f"{RESULTS}/logs/envcheck/{{env}}.log",
+    threads: LIGHT["threads"]
+    resources:
+        mem_mb=LIGHT["mem_mb"],
+        runtime=LIGHT["runtime"],
     shell:
-        "focus check-env {wildcards.env} --out $(dirname {output.card}) > {log} 2>&1"
+        "OMP_NUM_THREADS={threads} focus check-env {wildcards.env} "
+        "--out $(dirname {output.card}) > {log} 2>&1"

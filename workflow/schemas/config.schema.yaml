@@ -1,18 +1,50 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: Pipeline profile (config/*.yaml)
+description: A pipeline profile (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [profile, envs, results]
+required: [profile, scale, envs, agents, seeds, dense, recon, env_notes, results, container, reports, resources]
+definitions:
+  env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
+  agent: {type: string, enum: [focus, dreamer, p2e, apt]}
+  resources:
+    type: object
+    additionalProperties: false
+    required: [gpus, mem_mb, runtime, threads]
+    properties:
+      gpus: {type: integer, minimum: 0}
+      mem_mb: {type: integer, minimum: 1}
+      runtime: {type: integer, minimum: 1, description: minutes}
+      threads: {type: integer, minimum: 1}
 properties:
-  profile:
-    type: string
-    enum: [quick, paper, ci]
-  envs:
-    type: array
-    minItems: 1
-    uniqueItems: true
-    items:
-      type: string
-      enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]
-  results:
-    type: string
+  profile: {type: string, enum: [quick, paper, ci], description: config/runs/<profile>.yaml}
+  scale: {type: string, minLength: 1}
+  envs: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/env"}}
+  agents: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
+  seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+  dense:
+    type: object
+    additionalProperties: false
+    required: [envs, agents]
+    properties:
+      envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
+      agents: {type: array, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
+  recon:
+    type: object
+    additionalProperties: false
+    required: [envs, steps]
+    properties:
+      envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
+      steps: {type: integer, minimum: 2}
+  env_notes:
+    type: object
+    additionalProperties: {type: string}
+  results: {type: string}
+  container: {type: string, description: image for --sdm apptainer}
+  reports: {type: string}
+  resources:
+    type: object
+    additionalProperties: false
+    required: [train, light]
+    properties:
+      train: {$ref: "#/definitions/resources"}
+      light: {$ref: "#/definitions/resources"}

@@ -1,0 +1,20 @@
+# The pipeline test: the same DAG shape as `quick`, a few hundred frames per run.
+profile: ci                    # run settings: config/runs/ci.yaml
+scale: >-
+  CI SCALE: a few hundred frames per run; a test of the pipeline, not a result.
+envs: [rs_lift]
+agents: [focus, dreamer, p2e, apt]
+seeds: [0]
+dense:
+  envs: [rs_lift]
+  agents: [focus, dreamer]
+recon:
+  envs: [rs_lift]
+  steps: 12
+env_notes: {}
+results: results
+container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
+reports: reports
+resources:
+  train: {gpus: 0, mem_mb: 4000, runtime: 30, threads: 1}
+  light: {gpus: 0, mem_mb: 2000, runtime: 10, threads: 1}

@@ -1,0 +1,1 @@
+"""Run directories -> tables, figures and the reproduction report (pandas + matplotlib only)."""

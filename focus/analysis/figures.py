@@ -1,0 +1,87 @@
+"""The paper's figures as PNG and PDF: curves are mean ± standard error over seeds against
+frames, one panel per task, with one colour per agent throughout."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from focus.analysis.published import AGENT_LABELS, AGENTS
+
+AGENT_COLOURS = dict(zip(AGENTS, ("#d62728", "#1f77b4", "#2ca02c", "#ff7f0e"), strict=True))
+
+
+def _save(fig: plt.Figure, stem: Path) -> list[Path]:
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+    fig.savefig(paths[0], dpi=150, bbox_inches="tight")
+    fig.savefig(paths[1], bbox_inches="tight")
+    plt.close(fig)
+    return paths
+
+
+def curve_panels(
+    curves: pd.DataFrame,
+    panel_keys: list[str],
+    panels: list[tuple],
+    titles: list[str],
+    ylabel: str,
+    suptitle: str,
+    stem: Path,
+) -> list[Path]:
+    """One panel per entry of `panels` (values of `panel_keys`), one line per agent."""
+    count = max(len(panels), 1)
+    cols = min(count, 4)
+    rows = (count + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 2.7 * rows), squeeze=False)
+    for ax in axes.flat[count:]:
+        ax.set_visible(False)
+    for ax, panel, title in zip(axes.flat, panels, titles, strict=False):
+        mask = pd.Series(True, index=curves.index)
+        for key, value in zip(panel_keys, panel, strict=True):
+            mask &= curves[key] == value
+        data = curves[mask]
+        for agent in AGENTS:
+            line = data[data.agent == agent].sort_values("frame")
+            if line.empty:
+                continue
+            colour = AGENT_COLOURS[agent]
+            ax.plot(line.frame, line["mean"], color=colour, label=AGENT_LABELS[agent])
+            ax.fill_between(
+                line.frame, line["mean"] - line.se, line["mean"] + line.se, color=colour, alpha=0.2
+            )
+        if data.empty:
+            ax.text(0.5, 0.5, "no runs", ha="center", va="center", transform=ax.transAxes)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("frames")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    handles = {}
+    for ax in axes.flat:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    if handles:
+        fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=len(handles))
+    fig.suptitle(suptitle, fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return _save(fig, stem)
+
+
+def copy_reconstruction(source_png: Path, stem: Path) -> list[Path]:
+    """The reconstruction rows written by `focus recon`, as PNG and PDF."""
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    png = stem.with_suffix(".png")
+    shutil.copyfile(source_png, png)
+    image = plt.imread(png)
+    fig = plt.figure(figsize=(image.shape[1] / 150, image.shape[0] / 150))
+    fig.figimage(image)
+    pdf = stem.with_suffix(".pdf")
+    fig.savefig(pdf, dpi=150)
+    plt.close(fig)
+    return [png, pdf]

@@ -1,0 +1,103 @@
+"""REPORT.md: the paper's numbers beside ours, the scale of our run, and every gap explained."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from focus.analysis import published
+from focus.analysis.scope import Scope
+
+
+def _ours(row: pd.Series) -> str:
+    if row["status"] == "ok":
+        return f"{row['mean']:.2f} ± {row['std']:.2f} (n={int(row['seeds'])})"
+    if row["status"] == "not applicable":
+        return "-"
+    return f"n/a: {row['status']}"
+
+
+def _paper(value: float) -> str:
+    return "-" if math.isnan(value) else f"{value:g}"
+
+
+def _frames(runs: pd.DataFrame, stage: str) -> str:
+    frames = sorted(set(runs[runs.stage == stage].frames)) if not runs.empty else []
+    return ", ".join(map(str, frames)) or "none"
+
+
+def render(
+    scope: Scope,
+    runs: pd.DataFrame,
+    table1: pd.DataFrame,
+    table2: pd.DataFrame,
+    recon: pd.DataFrame,
+    figures: list[Path],
+    out_dir: Path,
+) -> str:
+    lines = [
+        "# FOCUS reproduction report",
+        "",
+        f"**Scale: profile `{scope.profile}`.** {scope.scale}",
+        "",
+        f"- envs: {', '.join(scope.envs)}; agents: {', '.join(scope.agents)}; "
+        f"seeds: {', '.join(map(str, scope.seeds))}",
+        f"- frames per run: explore {_frames(runs, 'explore')}; adapt {_frames(runs, 'adapt')}; "
+        f"dense {_frames(runs, 'dense')}",
+        f"- finished runs: {len(runs)}",
+        "",
+        "The paper's numbers are means over 3 seeds of 2M-frame exploration runs; ours are mean ± "
+        "standard deviation over the seeds of this profile (n = seeds).",
+        "",
+        "## Table 1: sparse rewards found during exploration (episodes)",
+        "",
+        "| agent | task | paper | ours |",
+        "|---|---|---|---|",
+    ]
+    for row in table1.itertuples():
+        label = published.AGENT_LABELS[row.agent]
+        lines.append(
+            f"| {label} | {row.column} | {_paper(row.paper)} | {_ours(pd.Series(row._asdict()))} |"
+        )
+    lines += [
+        "",
+        "## Table 2: exploration metrics (per episode, averaged over the stage)",
+        "",
+        "| env | agent | metric | paper | ours |",
+        "|---|---|---|---|---|",
+    ]
+    for row in table2.itertuples():
+        env = published.TABLE2_ENVS[row.env]
+        label = published.AGENT_LABELS[row.agent]
+        ours = _ours(pd.Series(row._asdict()))
+        lines.append(f"| {env} | {label} | {row.metric} | {_paper(row.paper)} | {ours} |")
+    lines += ["", "## Reconstructions: per-object masked error (MSE, inputs in [-0.5, 0.5])", ""]
+    if recon.empty:
+        lines.append("No reconstruction runs in this profile.")
+    else:
+        wide = recon.pivot_table(index=["env", "object"], columns="model", values="mse")
+        lines += ["| env | object | FOCUS | Dreamer |", "|---|---|---|---|"]
+        for (env, obj), row in wide.iterrows():
+            lines.append(
+                f"| {env} | {obj} | {row.get('focus', math.nan):.4f} | "
+                f"{row.get('dreamer', math.nan):.4f} |"
+            )
+        lines += [
+            "",
+            "The paper shows reconstructions only as pictures; lower is better, and FOCUS is "
+            "expected to be lower on the objects.",
+        ]
+    lines += ["", "## Figures", ""]
+    for path in figures:
+        if path.suffix == ".png":
+            relative = path.relative_to(out_dir) if path.is_relative_to(out_dir) else path
+            lines.append(f"- [{path.stem}]({relative}) ([pdf]({relative.with_suffix('.pdf')}))")
+    lines += [
+        "",
+        "Tables: [Table 1](tables/table1_sparse_found.md), "
+        "[Table 2](tables/table2_exploration.md) (also CSV and LaTeX).",
+        "",
+    ]
+    return "\n".join(lines)

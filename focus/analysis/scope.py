@@ -1,0 +1,40 @@
+"""What a pipeline profile covers: the envs, agents and seeds whose cells a report expects."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+
+@dataclass(frozen=True)
+class Scope:
+    profile: str
+    scale: str  # one line saying how this scale relates to the paper's
+    envs: tuple[str, ...]
+    agents: tuple[str, ...]
+    seeds: tuple[int, ...]
+    dense_envs: tuple[str, ...]
+    dense_agents: tuple[str, ...]
+    recon_envs: tuple[str, ...]
+    env_notes: dict[str, str]  # why an env is not in the profile
+
+    def missing_env(self, env: str) -> str:
+        return self.env_notes.get(env, f"env not in the `{self.profile}` profile")
+
+
+def load_scope(path: Path) -> Scope:
+    """From a pipeline config (config/config.yaml, paper.yaml, ci.yaml)."""
+    data = yaml.safe_load(Path(path).read_text())
+    return Scope(
+        profile=data["profile"],
+        scale=data["scale"],
+        envs=tuple(data["envs"]),
+        agents=tuple(data["agents"]),
+        seeds=tuple(data["seeds"]),
+        dense_envs=tuple(data["dense"]["envs"]),
+        dense_agents=tuple(data["dense"]["agents"]),
+        recon_envs=tuple(data["recon"]["envs"]),
+        env_notes=dict(data.get("env_notes") or {}),
+    )

@@ -1,0 +1,124 @@
+"""The three analysis stages of the pipeline: aggregate, figures, report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from focus.analysis import aggregate, figures, report, tables
+from focus.analysis.scope import Scope
+
+TABLE1_STEM = Path("tables") / "table1_sparse_found"
+TABLE2_STEM = Path("tables") / "table2_exploration"
+EXPLORATION_CURVE_METRICS = ("contact", "pos_disp", "ang_disp")
+
+
+def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
+    """Tidy data under `out/data/` and Tables 1 and 2 under `out/tables/`."""
+    data = out / "data"
+    data.mkdir(parents=True, exist_ok=True)
+    runs = aggregate.find_runs(results)
+    runs.to_csv(data / "runs.csv", index=False)
+    explore = aggregate.episodes(runs, "explore")
+    found = aggregate.sparse_found(explore)
+    metrics = aggregate.exploration_metrics(explore)
+    found.to_csv(data / "sparse_found.csv", index=False)
+    metrics.to_csv(data / "exploration_metrics.csv", index=False)
+    aggregate.curves(aggregate.evaluations(runs, "dense"), ["env", "agent"], "return").to_csv(
+        data / "curves_dense.csv", index=False
+    )
+    adapt_curves = aggregate.curves(
+        aggregate.evaluations(runs, "adapt"), ["env", "task", "agent"], "return"
+    )
+    adapt_curves.to_csv(data / "curves_adapt.csv", index=False)
+    exploration = []
+    for metric in EXPLORATION_CURVE_METRICS:
+        if explore.empty:
+            break
+        curve = aggregate.curves(explore, ["env", "agent"], metric)
+        exploration.append(curve.assign(metric=metric))
+    columns = ["env", "agent", "frame", "mean", "se", "seeds", "metric"]
+    curves = (
+        pd.concat(exploration, ignore_index=True) if exploration else pd.DataFrame(columns=columns)
+    )
+    curves.to_csv(data / "curves_exploration.csv", index=False)
+    aggregate.recon_errors(results).to_csv(data / "recon_errors.csv", index=False)
+    t1 = tables.table1(found, scope)
+    tables.write_table(
+        t1,
+        tables.table1_layout(t1),
+        out / TABLE1_STEM,
+        f"Table 1: sparse rewards found during exploration, mean ± std over seeds "
+        f"(profile {scope.profile}).",
+    )
+    t2 = tables.table2(metrics, scope)
+    tables.write_table(
+        t2,
+        tables.table2_layout(t2),
+        out / TABLE2_STEM,
+        f"Table 2: exploration metrics, mean ± std over seeds (profile {scope.profile}).",
+    )
+
+
+def _read(path: Path) -> pd.DataFrame:
+    return pd.read_csv(path) if path.exists() and path.stat().st_size > 0 else pd.DataFrame()
+
+
+def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
+    data, folder = out / "data", out / "figures"
+    made: list[Path] = []
+    dense = _read(data / "curves_dense.csv")
+    panels = [(env,) for env in scope.dense_envs]
+    made += figures.curve_panels(
+        dense,
+        ["env"],
+        panels,
+        [e for (e,) in panels],
+        "evaluation return",
+        f"Dense tasks: FOCUS vs Dreamer ({scope.profile})",
+        folder / "dense_tasks",
+    )
+    adapt = _read(data / "curves_adapt.csv")
+    adapt_panels = sorted({(r.env, r.task) for r in adapt.itertuples()}) if not adapt.empty else []
+    made += figures.curve_panels(
+        adapt,
+        ["env", "task"],
+        adapt_panels,
+        [f"{e} {t}" for e, t in adapt_panels],
+        "evaluation return (sparse)",
+        f"Adaptation ({scope.profile})",
+        folder / "adaptation",
+    )
+    exploration = _read(data / "curves_exploration.csv")
+    explore_panels = [(env, m) for env in scope.envs for m in EXPLORATION_CURVE_METRICS]
+    made += figures.curve_panels(
+        exploration,
+        ["env", "metric"],
+        explore_panels,
+        [f"{e}: {m}" for e, m in explore_panels],
+        "per episode",
+        f"Exploration metrics over time ({scope.profile})",
+        folder / "exploration_over_time",
+    )
+    for env in scope.recon_envs:
+        source = Path(results) / "recon" / env / "recon.png"
+        if source.exists():
+            made += figures.copy_reconstruction(source, folder / f"reconstructions_{env}")
+    return made
+
+
+def run_report(results: Path, scope: Scope, out: Path) -> Path:
+    figures_made = sorted((out / "figures").glob("*.png"))
+    text = report.render(
+        scope,
+        _read(out / "data" / "runs.csv"),
+        pd.read_csv(out / TABLE1_STEM.with_suffix(".csv")),
+        pd.read_csv(out / TABLE2_STEM.with_suffix(".csv")),
+        _read(out / "data" / "recon_errors.csv"),
+        figures_made,
+        out,
+    )
+    path = out / "REPORT.md"
+    path.write_text(text)
+    return path

@@ -1,0 +1,27 @@
+rule adapt:
+    """Adaptation to one sparse task, from the finished exploration run of the same
+    (env, agent, seed): world model, reward head, both actor-critics and the replay."""
+    input:
+        explored=run_dir("explore", "{env}", "{agent}", "seed{seed}", "summary.json"),
+        configs=agent_configs,
+        run_config=RUN_CONFIG,
+        code=TRAIN_CODE,
+    output:
+        run_dir("adapt", "{env}", "{task}", "{agent}", "seed{seed}", "summary.json"),
+    params:
+        run_dir=lambda wildcards: run_dir(
+            "adapt", wildcards.env, wildcards.task, wildcards.agent, f"seed{wildcards.seed}"
+        ),
+        source=lambda wildcards, input: input.explored.rsplit("/", 1)[0],
+        profile=PROFILE,
+    log:
+        f"{RESULTS}/logs/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
+    threads: TRAIN["threads"]
+    resources:
+        gpu=TRAIN["gpus"],
+        mem_mb=TRAIN["mem_mb"],
+        runtime=TRAIN["runtime"],
+    shell:
+        "OMP_NUM_THREADS={threads} focus adapt --env {wildcards.env} --agent {wildcards.agent} "
+        "--seed {wildcards.seed} --task {wildcards.task} --profile {params.profile} "
+        "--from {params.source} --run-dir {params.run_dir} > {log} 2>&1"

@@ -1,0 +1,79 @@
+# Shared names: paths, the profile's run settings, and the inputs each stage depends on.
+import glob
+import os
+import yaml
+
+RESULTS = config["results"]
+REPORTS = config["reports"]
+PROFILE = config["profile"]
+RUN_CONFIG = f"config/runs/{PROFILE}.yaml"
+AGENT_PRESET = yaml.safe_load(open(RUN_CONFIG))["agent_preset"]
+ENV_TASKS = {
+    name: list(block["tasks"])
+    for name, block in yaml.safe_load(open("config/envs.yaml"))["envs"].items()
+}
+SEEDS = config["seeds"]
+TRAIN = config["resources"]["train"]
+LIGHT = config["resources"]["light"]
+
+# The code a stage runs: touching it reruns that stage and what follows, nothing else.
+ENV_CODE = sorted(glob.glob("focus/envs/*.py"))
+TRAIN_CODE = sorted(
+    glob.glob("focus/agents/*.py")
+    + glob.glob("focus/nets/*.py")
+    + glob.glob("focus/data/*.py")
+    + glob.glob("focus/runner/*.py")
+)
+ANALYSIS_CODE = sorted(glob.glob("focus/analysis/*.py"))
+
+
+def agent_configs(wildcards):
+    """The config files that resolve one agent's hyperparameters."""
+    return [
+        "config/agents/base.yaml",
+        f"config/agents/{wildcards.agent}.yaml",
+        f"config/agents/{AGENT_PRESET}.yaml",
+    ]
+
+
+def run_dir(stage, *parts):
+    return "/".join([RESULTS, stage, *parts])
+
+
+def adapt_targets():
+    return [
+        run_dir("adapt", env, task, agent, f"seed{seed}", "summary.json")
+        for env in config["envs"]
+        for task in ENV_TASKS[env]
+        for agent in config["agents"]
+        for seed in SEEDS
+    ]
+
+
+def explore_targets():
+    return expand(
+        run_dir("explore", "{env}", "{agent}", "seed{seed}", "summary.json"),
+        env=config["envs"],
+        agent=config["agents"],
+        seed=SEEDS,
+    )
+
+
+def dense_targets():
+    return expand(
+        run_dir("dense", "{env}", "{agent}", "seed{seed}", "summary.json"),
+        env=config["dense"]["envs"],
+        agent=config["dense"]["agents"],
+        seed=SEEDS,
+    )
+
+
+def recon_targets():
+    return expand(f"{RESULTS}/recon/{{env}}/recon_error.csv", env=config["recon"]["envs"])
+
+
+wildcard_constraints:
+    env="|".join(ENV_TASKS),
+    agent="focus|dreamer|p2e|apt",
+    seed=r"\d+",
+    task="push|lift|turn",

@@ -1,0 +1,16 @@
+rule report:
+    """REPORT.md: the paper's numbers beside ours, the scale of the run, the figures."""
+    input:
+        scope=rules.scope.output[0],
+        tables=rules.aggregate.output,
+        figures=rules.figures.output,
+        code=ANALYSIS_CODE,
+    output:
+        report(f"{REPORTS}/REPORT.md", caption="../report/report.rst", category="Report"),
+    params:
+        results=lambda wildcards, input: os.path.dirname(input.scope),
+        reports=lambda wildcards, output: os.path.dirname(output[0]),
+    log:
+        f"{RESULTS}/logs/report.log",
+    shell:
+        "focus report --results {params.results} --config {input.scope} --out {params.reports} > {log} 2>&1"
