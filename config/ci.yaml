@@ -11,7 +11,10 @@ dense:
 recon:
   envs: [rs_lift]
   steps: 12
-env_notes: {}
+env_notes:
+  ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
+  ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
+  ms_can: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
 results: results
 container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
 reports: reports

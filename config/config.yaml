@@ -15,9 +15,9 @@ recon:
   envs: [rs_lift, rs_stack]
   steps: 40
 env_notes:
-  ms_faucet: ManiSkill env; needs downloaded assets (focus assets download), not in the quick profile
-  ms_banana: ManiSkill env; needs downloaded assets (focus assets download), not in the quick profile
-  ms_can: ManiSkill env; needs downloaded assets (focus assets download), not in the quick profile
+  ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
+  ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
+  ms_can: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
 results: results
 container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
 reports: reports

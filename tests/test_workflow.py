@@ -1,34 +1,112 @@
-"""The Snakemake workflow: the dry-run plan and schema validation of profiles."""
+"""The Snakemake workflow: planned jobs per profile, schema validation, and the `ci` profile
+end to end with real simulators (tables, figures, report; reruns only what changed)."""
 
+import os
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
 
 
-def _dry_run(*args):
-    return subprocess.run(
-        [str(SNAKEMAKE), "-n", "--cores", "1", "--directory", str(ROOT), *args],
+def _snakemake(*args, check=True):
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
+    result = subprocess.run(
+        [str(SNAKEMAKE), "--cores", "2", *args],
         capture_output=True,
         text=True,
         cwd=ROOT,
+        env=env,
         check=False,
     )
+    if check:
+        assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result
 
 
-def test_default_profile_plans_one_envcheck_per_env(tmp_path):
-    result = _dry_run("--config", f"results={tmp_path}")
-    assert result.returncode == 0, result.stderr
-    assert re.search(r"^envcheck\s+2$", result.stdout, re.MULTILINE), result.stdout
-    assert re.search(r"^total\s+3$", result.stdout, re.MULTILINE), result.stdout
+def _job_counts(output: str) -> dict[str, int]:
+    table = output.split("Job stats:")[-1]
+    counts = dict(re.findall(r"^(\w+)\s+(\d+)$", table, re.MULTILINE))
+    return {rule: int(n) for rule, n in counts.items()}
+
+
+def test_paper_profile_plans_every_job():
+    counts = _job_counts(_snakemake("-n", "--configfile", "config/paper.yaml").stdout)
+    assert counts == {
+        "envcheck": 5,
+        "explore": 5 * 4 * 3,
+        "adapt": 7 * 4 * 3,  # seven sparse tasks
+        "dense": 3 * 2 * 3,  # Lift, Stack, Turn Faucet x FOCUS, Dreamer x seeds
+        "recon": 5,
+        "scope": 1,
+        "aggregate": 1,
+        "figures": 1,
+        "report": 1,
+        "all": 1,
+        "total": 177,
+    }
+
+
+def test_default_profile_plans_the_whole_pipeline(tmp_path):
+    result = _snakemake("-n", "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p")
+    counts = _job_counts(result.stdout)
+    assert counts["explore"] == 8 and counts["adapt"] == 8 and counts["dense"] == 4
+    assert counts["envcheck"] == 2 and counts["report"] == 1
 
 
 def test_schema_violation_names_the_key(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text("profile: quick\nenvs: [rs_lift]\nresults: results\nseeds: 3\n")
-    result = _dry_run("--configfile", str(bad))
+    text = (ROOT / "config" / "ci.yaml").read_text() + "sedes: [0, 1]\n"
+    bad.write_text(text)
+    result = _snakemake("-n", "--configfile", str(bad), check=False)
     assert result.returncode != 0
-    assert "seeds" in result.stderr + result.stdout
+    assert "sedes" in result.stdout + result.stderr
+    wrong = (ROOT / "config" / "ci.yaml").read_text().replace("seeds: [0]", "seeds: [-1]")
+    bad.write_text(wrong)
+    result = _snakemake("-n", "--configfile", str(bad), check=False)
+    assert result.returncode != 0 and "seeds" in result.stdout + result.stderr
+
+
+@pytest.mark.slow
+def test_ci_profile_end_to_end(tmp_path):
+    results, reports = tmp_path / "results", tmp_path / "reports"
+    where = [
+        "--configfile",
+        "config/ci.yaml",
+        "--config",
+        f"results={results}",
+        f"reports={reports}",
+    ]
+    _snakemake(*where)
+    for stem in ("table1_sparse_found", "table2_exploration"):
+        for ext in ("csv", "md", "tex"):
+            assert (reports / "tables" / f"{stem}.{ext}").stat().st_size > 0
+    for name in ("dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"):
+        for ext in ("png", "pdf"):
+            assert (reports / "figures" / f"{name}.{ext}").stat().st_size > 1000
+    report = (reports / "REPORT.md").read_text()
+    assert "CI SCALE" in report and "| FOCUS | RedCube Push | 0.67 |" in report
+    assert "env not in the `ci` profile" in report  # e.g. the ManiSkill cells
+    assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
+    # Touching one agent's config reruns only that agent's runs and what depends on them.
+    agent_file = ROOT / "config" / "agents" / "apt.yaml"
+    stat = agent_file.stat()
+    try:
+        os.utime(agent_file, (stat.st_atime, time.time()))
+        counts = _job_counts(_snakemake("-n", *where).stdout)
+    finally:
+        os.utime(agent_file, (stat.st_atime, stat.st_mtime))
+    assert counts == {
+        "explore": 1,
+        "adapt": 1,
+        "aggregate": 1,
+        "figures": 1,
+        "report": 1,
+        "all": 1,
+        "total": 6,
+    }

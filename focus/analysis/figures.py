@@ -52,7 +52,7 @@ def curve_panels(
             if line.empty:
                 continue
             colour = AGENT_COLOURS[agent]
-            ax.plot(line.frame, line["mean"], color=colour, label=AGENT_LABELS[agent])
+            ax.plot(line.frame, line["mean"], "o-", ms=3, color=colour, label=AGENT_LABELS[agent])
             ax.fill_between(
                 line.frame, line["mean"] - line.se, line["mean"] + line.se, color=colour, alpha=0.2
             )

@@ -12,6 +12,7 @@ from focus.analysis.scope import Scope
 TABLE1_STEM = Path("tables") / "table1_sparse_found"
 TABLE2_STEM = Path("tables") / "table2_exploration"
 EXPLORATION_CURVE_METRICS = ("contact", "pos_disp", "ang_disp")
+DENSE_TASK_NAMES = {"rs_lift": "Lift Cube", "rs_stack": "Stack Cube", "ms_faucet": "Turn Faucet"}
 
 
 def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
