@@ -5,7 +5,6 @@ import os
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -93,14 +92,15 @@ def test_ci_profile_end_to_end(tmp_path):
     assert "CI SCALE" in report and "| FOCUS | RedCube Push | 0.67 |" in report
     assert "env not in the `ci` profile" in report  # e.g. the ManiSkill cells
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
-    # Touching one agent's config reruns only that agent's runs and what depends on them.
+    # Changing one agent's config reruns only that agent's runs and what depends on them
+    # (Snakemake compares content checksums, so a mere touch would not count).
     agent_file = ROOT / "config" / "agents" / "apt.yaml"
-    stat = agent_file.stat()
+    original = agent_file.read_text()
     try:
-        os.utime(agent_file, (stat.st_atime, time.time()))
+        agent_file.write_text(original + "# changed by test_ci_profile_end_to_end\n")
         counts = _job_counts(_snakemake("-n", *where).stdout)
     finally:
-        os.utime(agent_file, (stat.st_atime, stat.st_mtime))
+        agent_file.write_text(original)
     assert counts == {
         "explore": 1,
         "adapt": 1,
