@@ -1,0 +1,125 @@
+"""Analysis on synthetic run directories with known numbers: aggregation, tables, report."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from focus.analysis import stages
+from focus.analysis.scope import load_scope
+
+METRICS = ["contact", "pos_disp", "ang_disp"] + [
+    f"place_{a}" for a in ("up", "far", "close", "left", "right")
+]
+
+
+def _run(root: Path, stage: str, env: str, agent: str, seed: int, rows: list[dict], task=None):
+    parts = [stage, env, *([task] if stage == "adapt" else []), agent, f"seed{seed}"]
+    run_dir = root.joinpath(*parts)
+    run_dir.mkdir(parents=True)
+    pd.DataFrame(rows).to_csv(run_dir / "episodes.csv", index=False)
+    evals = [{"frame": r["frame"], "return": r["return"]} for r in rows]
+    pd.DataFrame(evals).to_csv(run_dir / "eval.csv", index=False)
+    summary = {"stage": stage, "env": env, "agent": agent, "seed": seed, "task": task or "push"}
+    summary.update(frames=rows[-1]["frame"], profile="test")
+    (run_dir / "summary.json").write_text(json.dumps(summary))
+
+
+def _episode(frame: int, found: float, contact: float, ret: float = 0.0) -> dict:
+    row = {"episode": frame // 250, "frame": frame, "return": ret}
+    row.update(dict.fromkeys(METRICS, 0.0))
+    row.update(contact=contact, pos_disp=2 * contact, sparse_push=found, sparse_found_push=found)
+    return row
+
+
+@pytest.fixture
+def synthetic(tmp_path):
+    results = tmp_path / "results"
+    # FOCUS on rs_lift: seed 0 finds the push reward in 2 episodes, seed 1 in 4.
+    _run(results, "explore", "rs_lift", "focus", 0, [_episode(250, 1, 0.1), _episode(500, 1, 0.3)])
+    _run(
+        results,
+        "explore",
+        "rs_lift",
+        "focus",
+        1,
+        [_episode(frame, 1, 0.2) for frame in (250, 500, 750, 1000)],
+    )
+    _run(results, "explore", "rs_lift", "dreamer", 0, [_episode(250, 0, 0.0)])
+    _run(
+        results,
+        "dense",
+        "rs_lift",
+        "focus",
+        0,
+        [_episode(250, 0, 0, 1.0), _episode(500, 0, 0, 3.0)],
+    )
+    _run(
+        results,
+        "dense",
+        "rs_lift",
+        "focus",
+        1,
+        [_episode(250, 0, 0, 3.0), _episode(500, 0, 0, 5.0)],
+    )
+    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "ci.yaml").read_text())
+    config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=[0, 1])
+    scope_file = tmp_path / "scope.yaml"
+    scope_file.write_text(yaml.safe_dump(config))
+    return results, load_scope(scope_file), tmp_path / "reports"
+
+
+def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
+    results, scope, out = synthetic
+    stages.run_aggregate(results, scope, out)
+    t1 = pd.read_csv(out / "tables" / "table1_sparse_found.csv")
+    cell = t1[(t1.agent == "focus") & (t1.column == "RedCube Push")].iloc[0]
+    assert cell["mean"] == 3.0 and cell["std"] == pytest.approx(math.sqrt(2.0))
+    assert cell["seeds"] == 2 and cell["paper"] == 0.67 and cell["status"] == "ok"
+    dreamer = t1[(t1.agent == "dreamer") & (t1.column == "RedCube Push")].iloc[0]
+    assert dreamer["mean"] == 0.0 and dreamer["seeds"] == 1
+    p2e = t1[(t1.agent == "p2e") & (t1.column == "RedCube Push")].iloc[0]
+    assert p2e["status"] == "agent not in profile"
+    faucet = t1[(t1.agent == "focus") & (t1.column == "Faucet Turn")].iloc[0]
+    assert "needs its downloaded assets" in faucet["status"]
+    t2 = pd.read_csv(out / "tables" / "table2_exploration.csv")
+    contact = t2[(t2.env == "rs_lift") & (t2.agent == "focus") & (t2.metric == "contact")].iloc[0]
+    assert contact["mean"] == pytest.approx(0.2)  # seed means 0.2 and 0.2
+    assert contact["std"] == pytest.approx(0.0) and contact["paper"] == 0.04
+    pos = t2[(t2.env == "rs_lift") & (t2.agent == "focus") & (t2.metric == "pos_disp")].iloc[0]
+    assert pos["mean"] == pytest.approx(0.4)
+    faucet_pos = t2[(t2.env == "ms_faucet") & (t2.metric == "pos_disp")]
+    assert faucet_pos.status.eq("not applicable").all()
+    markdown = (out / "tables" / "table1_sparse_found.md").read_text()
+    assert "| FOCUS | 3.00 ± 1.41 |" in markdown
+    assert r"3.00 $\pm$ 1.41" in (out / "tables" / "table1_sparse_found.tex").read_text()
+    curves = pd.read_csv(out / "data" / "curves_dense.csv")
+    last = curves[(curves.agent == "focus") & (curves.frame == 500)].iloc[0]
+    assert last["mean"] == 4.0 and last["se"] == pytest.approx(1.0)  # std sqrt(2) / sqrt(2)
+
+
+def test_figures_and_report(synthetic):
+    results, scope, out = synthetic
+    stages.run_aggregate(results, scope, out)
+    made = stages.run_figures(results, scope, out)
+    assert {p.name for p in made} >= {"dense_tasks.png", "dense_tasks.pdf", "adaptation.pdf"}
+    report = stages.run_report(results, scope, out).read_text()
+    assert "CI SCALE" in report
+    assert "| FOCUS | RedCube Push | 0.67 | 3.00 ± 1.41 (n=2) |" in report
+    assert "| APT | RedCube Push | 0 | n/a: agent not in profile |" in report
+    assert "[dense_tasks](figures/dense_tasks.png)" in report
+
+
+def test_analysis_imports_no_torch_and_no_simulator():
+    code = (
+        "import sys, focus.analysis.stages, focus.analysis.figures;"
+        "bad = {'torch', 'robosuite', 'mani_skill', 'mujoco', 'sapien'} & set(sys.modules);"
+        "assert not bad, bad"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
