@@ -7,6 +7,7 @@ left as it is. Frames are the unit of every budget.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import time
@@ -97,7 +98,8 @@ class Run:
             raise FocusError("focus adapt needs --from RUN_DIR, the exploration run to continue")
 
     # Setup -------------------------------------------------------------------------------
-    def _resolved_config(self, env: ObjectCentricEnv, task: str | None) -> dict[str, Any]:
+    def _identity(self, task: str | None) -> dict[str, Any]:
+        """Which run this is: written into both config.yaml and summary.json."""
         spec = self.spec
         return {
             "stage": spec.stage,
@@ -105,6 +107,13 @@ class Run:
             "agent": spec.agent,
             "seed": spec.seed,
             "task": task,
+            "profile": spec.profile,
+        }
+
+    def _resolved_config(self, env: ObjectCentricEnv, task: str | None) -> dict[str, Any]:
+        spec = self.spec
+        return {
+            **self._identity(task),
             "source": str(spec.source) if spec.source else None,
             "run": to_dict(self.cfg),
             "agent_config": to_dict(self.agent_cfg),
@@ -354,21 +363,13 @@ class Run:
             self.s.replay.link_from(source / "replay")
 
     def _summary(self, env, counters: Counters, wall: float, task) -> dict[str, Any]:
-        spec = self.spec
-        import csv
-
         with (self.dir / "episodes.csv").open(newline="") as f:
             episodes = list(csv.DictReader(f))
         found = {
             t: int(sum(float(r[f"sparse_found_{t}"]) > 0 for r in episodes)) for t in env.tasks
         }
         return {
-            "stage": spec.stage,
-            "env": spec.env,
-            "agent": spec.agent,
-            "seed": spec.seed,
-            "task": task,
-            "profile": spec.profile,
+            **self._identity(task),
             "frames": counters.frames,
             "episodes": counters.episodes,
             "updates": counters.updates,
