@@ -5,8 +5,8 @@ explore: {frames: 3000}
 adapt: {frames: 1000}
 dense: {frames: 3000}
 seed_frames: 500
-train_every: 50
-eval_every: 1500
+train_every: 25
+eval_every: 750
 eval_episodes: 1
 milestones: [1500]
 checkpoint_every: 500
