@@ -75,7 +75,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         dense,
         ["env"],
         panels,
-        [e for (e,) in panels],
+        [f"{DENSE_TASK_NAMES.get(e, e)} ({e})" for (e,) in panels],
         "evaluation return",
         f"Dense tasks: FOCUS vs Dreamer ({scope.profile})",
         folder / "dense_tasks",
