@@ -1,0 +1,44 @@
+# The GPU image: CUDA runtime, Python 3.11, headless rendering (EGL for MuJoCo, Vulkan for
+# SAPIEN), the project installed by scripts/install.sh (the script `make setup` runs) from
+# requirements/lock.txt, and the ManiSkill assets downloaded at build time.
+#   docker build -t focus-repro:0.1.0 .
+# torch 2.13.0 from PyPI is expected to be a CUDA 13.0 build (nvidia-*-cu13 wheels bring the CUDA
+# libraries); the base image supplies a matching CUDA 13.0 user space. Override BASE_IMAGE
+# with --build-arg if your cluster driver needs another.
+ARG BASE_IMAGE=nvidia/cuda:13.0.1-runtime-ubuntu22.04
+FROM ${BASE_IMAGE}
+
+ENV DEBIAN_FRONTEND=noninteractive \
+    PYTHON=python3.11 \
+    VENV=/opt/venv \
+    PATH=/opt/venv/bin:${PATH} \
+    MUJOCO_GL=egl \
+    PYOPENGL_PLATFORM=egl \
+    NVIDIA_DRIVER_CAPABILITIES=all \
+    MS_ASSET_DIR=/opt/maniskill \
+    MS_SKIP_ASSET_DOWNLOAD_PROMPT=1
+
+# Python 3.11 (Ubuntu 22.04 ships 3.10) and the tools the install script uses.
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends ca-certificates gnupg make software-properties-common \
+    && add-apt-repository -y ppa:deadsnakes/ppa \
+    && apt-get update \
+    && apt-get install -y --no-install-recommends python3.11 python3.11-venv python3.11-dev \
+    && rm -rf /var/lib/apt/lists/*
+
+WORKDIR /opt/focus
+# System libraries first (rarely change), with the same script as `make setup`.
+COPY scripts/install.sh scripts/install.sh
+RUN scripts/install.sh system && rm -rf /var/lib/apt/lists/*
+
+# The project from the lock file, then the assets: the YCB set and faucet model 5007.
+COPY . .
+RUN scripts/install.sh python \
+    && focus assets download \
+    && focus assets check
+
+RUN useradd --create-home --shell /bin/bash focus \
+    && chown -R focus:focus /opt/focus /opt/maniskill
+USER focus
+
+CMD ["focus", "--help"]

@@ -1,0 +1,100 @@
+"""The container and cluster setup, checked as far as these machines allow: the Dockerfile's
+steps, the SLURM profile's dry run (Snakemake and the executor plugin in a throwaway
+environment), and the apptainer dry run where an apptainer binary exists."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _instructions() -> list[tuple[str, str]]:
+    """(INSTRUCTION, arguments) pairs of the Dockerfile, continuation lines joined."""
+    text = (ROOT / "Dockerfile").read_text().replace("\\\n", " ")
+    pairs = []
+    for line in text.splitlines():
+        line = line.strip()
+        if line and not line.startswith("#"):
+            word, _, rest = line.partition(" ")
+            pairs.append((word.upper(), " ".join(rest.split())))
+    return pairs
+
+
+def test_dockerfile_uses_the_shared_install_script_lock_and_assets():
+    steps = _instructions()
+    runs = [args for word, args in steps if word == "RUN"]
+    assert any(word == "FROM" for word, _ in steps)
+    base = next(args for word, args in steps if word == "ARG" and args.startswith("BASE_IMAGE="))
+    assert "nvidia/cuda:" in base and "runtime" in base
+    assert any("scripts/install.sh system" in r for r in runs)
+    assert any("scripts/install.sh python" in r for r in runs)
+    assert any("focus assets download" in r for r in runs)
+    # The install script is the one `make setup` runs, and it installs from the lock file.
+    assert "scripts/install.sh" in (ROOT / "Makefile").read_text()
+    install = (ROOT / "scripts" / "install.sh").read_text()
+    assert "requirements/lock.txt" in install and '-c "$LOCK"' in install
+    env = " ".join(args for word, args in steps if word == "ENV")
+    assert "MUJOCO_GL=egl" in env and "MS_ASSET_DIR=" in env
+    user = [args for word, args in steps if word == "USER"]
+    assert user and user[-1] not in ("root", "0")
+    assert [args for word, args in steps if word == "CMD"][-1] == '["focus", "--help"]'
+    ignored = (ROOT / ".dockerignore").read_text().split()
+    assert {"results", "reports", ".venv"} <= set(ignored)
+
+
+@pytest.fixture(scope="module")
+def orchestrator(tmp_path_factory) -> Path:
+    """Snakemake + the SLURM executor plugin from requirements/orchestrator.txt, in their own
+    environment (the plugin needs numpy >= 2; the project needs numpy < 2)."""
+    where = tmp_path_factory.mktemp("orchestrator")
+    venv.create(where, with_pip=True)
+    pip = [str(where / "bin" / "python"), "-m", "pip", "install", "-q"]
+    result = subprocess.run(
+        [*pip, "-r", str(ROOT / "requirements" / "orchestrator.txt")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if result.returncode != 0:
+        reason = f"cannot install the orchestrator environment: {result.stderr[-500:]}"
+        print(reason)
+        pytest.skip(reason)
+    return where / "bin"
+
+
+def _dry_run(bin_dir: Path, *args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}"}
+    return subprocess.run(
+        [str(bin_dir / "snakemake"), "-n", "--configfile", "config/paper.yaml", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        check=False,
+    )
+
+
+@pytest.mark.slow
+def test_slurm_profile_plans_the_paper_run(orchestrator):
+    result = _dry_run(orchestrator, "--profile", "workflow/profiles/slurm")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert re.search(r"^explore\s+60$", result.stdout, re.MULTILINE), result.stdout[-2000:]
+    assert re.search(r"^adapt\s+84$", result.stdout, re.MULTILINE)
+
+
+def test_apptainer_dry_run_where_apptainer_exists():
+    binary = shutil.which("apptainer") or shutil.which("singularity")
+    if binary is None:
+        reason = "no apptainer/singularity binary on this machine (Debian 12 has no package)"
+        print(reason)
+        pytest.skip(reason)
+    snakemake = Path(sys.executable).parent / "snakemake"
+    result = _dry_run(snakemake.parent, "--cores", "1", "--sdm", "apptainer")
+    assert result.returncode == 0, result.stderr[-3000:]

@@ -1,0 +1,20 @@
+# SLURM profile: every rule is a SLURM job. Run from the orchestrator environment
+# (requirements/orchestrator.txt), with the project's image for every job:
+#   snakemake --profile workflow/profiles/slurm --sdm apptainer --apptainer-args "--nv" \
+#       --configfile config/paper.yaml
+# (--nv exposes the GPU and its EGL/Vulkan driver libraries inside the container.)
+# Preempted or failed jobs are requeued or retried; a rerun resumes incomplete training jobs
+# from their checkpoints (training rules declare only summary.json).
+executor: slurm
+jobs: 200
+retries: 2
+rerun-incomplete: true
+slurm-requeue: true
+latency-wait: 120
+keep-going: true
+printshellcmds: true
+default-resources:
+  slurm_partition: gpu          # set to your cluster's partition
+  slurm_account: ""             # set if your cluster needs one
+  runtime: 60
+  mem_mb: 4000
