@@ -71,8 +71,10 @@ def orchestrator(tmp_path_factory) -> Path:
 
 def _dry_run(bin_dir: Path, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}"}
+    # Results and reports in a fresh place, so earlier local runs do not shrink the plan.
+    elsewhere = ["--config", "results=/nonexistent/results", "reports=/nonexistent/reports"]
     return subprocess.run(
-        [str(bin_dir / "snakemake"), "-n", "--configfile", "config/paper.yaml", *args],
+        [str(bin_dir / "snakemake"), "-n", "--configfile", "config/paper.yaml", *elsewhere, *args],
         capture_output=True,
         text=True,
         cwd=ROOT,

@@ -34,8 +34,9 @@ def _job_counts(output: str) -> dict[str, int]:
     return {rule: int(n) for rule, n in counts.items()}
 
 
-def test_paper_profile_plans_every_job():
-    counts = _job_counts(_snakemake("-n", "--configfile", "config/paper.yaml").stdout)
+def test_paper_profile_plans_every_job(tmp_path):
+    empty = ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]  # no earlier results
+    counts = _job_counts(_snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout)
     assert counts == {
         "envcheck": 5,
         "explore": 5 * 4 * 3,
