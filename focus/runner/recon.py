@@ -11,9 +11,12 @@ import numpy as np
 import torch
 import yaml
 
-from focus.agents import load_agent_config, make_agent
+from focus.agents import make_agent
 from focus.agents.agent import Agent
+from focus.agents.config import AgentConfig
+from focus.config import build
 from focus.envs import make_env
+from focus.envs.config import load_env_config
 from focus.errors import FocusError
 from focus.runner import checkpoint
 
@@ -29,34 +32,14 @@ def load_run_agent(run_dir: Path, obs_space: Any, act_space: Any) -> tuple[Agent
     if not config_path.exists():
         raise FocusError(f"{run_dir} is not a run directory (no config.yaml)")
     resolved = yaml.safe_load(config_path.read_text())
-    preset = resolved["run"]["agent_preset"]
-    base = load_agent_config(resolved["agent"], preset)
-    cfg = load_agent_config(resolved["agent"], preset, _diff(resolved["agent_config"], base))
+    # The resolved agent config is complete: rebuild it as it was, without re-resolving.
+    cfg = build(AgentConfig, resolved["agent_config"])
     agent = make_agent(resolved["agent"], obs_space, act_space, cfg)
     state = checkpoint.load_latest(run_dir / "checkpoints")
     if state is None:
         raise FocusError(f"{run_dir} has no checkpoint")
     agent.load_state_dict(state["agent"])
     return agent, resolved
-
-
-def _diff(resolved: dict, base: Any) -> dict:
-    """The keys of a resolved agent config that differ from the preset (its overrides)."""
-    from focus.config import to_dict
-
-    def walk(a: dict, b: dict) -> dict:
-        out = {}
-        for key, value in a.items():
-            key_out = "lambda" if key == "lambda_" else key
-            if isinstance(value, dict):
-                nested = walk(value, b[key])
-                if nested:
-                    out[key_out] = nested
-            elif value != b[key]:
-                out[key_out] = value
-        return out
-
-    return walk(resolved, to_dict(base))
 
 
 def rollout(env_name: str, overrides: dict, steps: int, seed: int) -> tuple[dict, Any, Any]:
@@ -149,7 +132,7 @@ def write_recon(
 
     overrides = yaml.safe_load((focus_run / "config.yaml").read_text())["run"]["env_overrides"]
     data, obs_space, act_space = rollout(env_name, overrides, steps, seed)
-    names = make_env_object_names(env_name)
+    names = list(load_env_config(env_name).objects)
     results, errors = {}, {}
     for label, run in (("focus", focus_run), ("dreamer", dreamer_run)):
         agent, resolved = load_run_agent(run, obs_space, act_space)
@@ -185,9 +168,3 @@ def write_recon(
     fig.savefig(out / "recon.png", dpi=120)
     plt.close(fig)
     return errors
-
-
-def make_env_object_names(env_name: str) -> list[str]:
-    from focus.envs.config import load_env_config
-
-    return list(load_env_config(env_name).objects)
