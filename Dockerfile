@@ -1,10 +1,12 @@
 # The GPU image: CUDA runtime, Python 3.11, headless rendering (EGL for MuJoCo, Vulkan for
 # SAPIEN), the project installed by scripts/install.sh (the script `make setup` runs) from
-# requirements/lock.txt, and the ManiSkill assets downloaded at build time.
+# requirements/lock.txt (+ lock-cuda.txt for torch's CUDA wheels), and the ManiSkill assets
+# downloaded at build time.
 #   docker build -t focus-repro:0.1.0 .
-# torch 2.13.0 from PyPI is expected to be a CUDA 13.0 build (nvidia-*-cu13 wheels bring the CUDA
-# libraries); the base image supplies a matching CUDA 13.0 user space. Override BASE_IMAGE
-# with --build-arg if your cluster driver needs another.
+# torch 2.13.0's Linux wheel is a CUDA 13.0 build: it pins cuda-toolkit 13.0.3 and the
+# nvidia-*-cu13 wheels (pinned in lock-cuda.txt), which bring the CUDA libraries; the base image
+# supplies a matching CUDA 13.0 user space. Override BASE_IMAGE with --build-arg if your
+# cluster's driver needs another (CUDA 13.0 needs driver >= 580).
 ARG BASE_IMAGE=nvidia/cuda:13.0.1-runtime-ubuntu22.04
 FROM ${BASE_IMAGE}
 

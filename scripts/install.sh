@@ -9,6 +9,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 VENV=${VENV:-$root/.venv}
 PYTHON=${PYTHON:-python3.11}
 LOCK=$root/requirements/lock.txt
+CUDA_LOCK=$root/requirements/lock-cuda.txt
 EXTRAS=${EXTRAS:-dev}
 
 # EGL/OSMesa for MuJoCo, Vulkan (lavapipe on CPU) for SAPIEN.
@@ -90,8 +91,9 @@ install_python() {
   fi
   "$VENV/bin/python" -m pip install -q --upgrade "pip==$(grep -E '^pip==' "$LOCK" | cut -d= -f3)"
   # torch first, alone: its pinned CPU wheel must never be replaced by a resolver's pick.
-  "$VENV/bin/python" -m pip install -q -c "$LOCK" torch
-  "$VENV/bin/python" -m pip install -q -c "$LOCK" -e "$root[$EXTRAS]"
+  # The CUDA pins matter only where torch resolves to the CUDA build (the GPU image).
+  "$VENV/bin/python" -m pip install -q -c "$LOCK" -c "$CUDA_LOCK" torch
+  "$VENV/bin/python" -m pip install -q -c "$LOCK" -c "$CUDA_LOCK" -e "$root[$EXTRAS]"
   log "python environment ok: $VENV"
 }
 

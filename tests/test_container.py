@@ -2,6 +2,7 @@
 steps, the SLURM profile's dry run (Snakemake and the executor plugin in a throwaway
 environment), and the apptainer dry run where an apptainer binary exists."""
 
+import json
 import os
 import re
 import shutil
@@ -11,6 +12,7 @@ import venv
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,6 +42,7 @@ def test_dockerfile_uses_the_shared_install_script_lock_and_assets():
     assert "scripts/install.sh" in (ROOT / "Makefile").read_text()
     install = (ROOT / "scripts" / "install.sh").read_text()
     assert "requirements/lock.txt" in install and '-c "$LOCK"' in install
+    assert "requirements/lock-cuda.txt" in install and '-c "$CUDA_LOCK"' in install
     env = " ".join(args for word, args in steps if word == "ENV")
     assert "MUJOCO_GL=egl" in env and "MS_ASSET_DIR=" in env
     user = [args for word, args in steps if word == "USER"]
@@ -47,6 +50,62 @@ def test_dockerfile_uses_the_shared_install_script_lock_and_assets():
     assert [args for word, args in steps if word == "CMD"][-1] == '["focus", "--help"]'
     ignored = (ROOT / ".dockerignore").read_text().split()
     assert {"results", "reports", ".venv"} <= set(ignored)
+
+
+def _pins(path: Path) -> dict[str, str]:
+    lines = (line.split("#", 1)[0].strip() for line in path.read_text().splitlines())
+    return dict(line.split("==", 1) for line in lines if line)
+
+
+def test_base_image_cuda_matches_the_locked_torch_build():
+    """The CUDA wheels pinned for torch's CUDA build and the base image's CUDA agree on
+    major.minor, and the CUDA lock pins only what lock.txt does not."""
+    cuda = _pins(ROOT / "requirements" / "lock-cuda.txt")
+    locked = _pins(ROOT / "requirements" / "lock.txt")
+    assert "nvidia-cudnn-cu13" in cuda and "triton" in cuda
+    assert not set(cuda) & set(locked)
+    toolkit = cuda["cuda-toolkit"].split(".")[:2]
+    base = next(a for w, a in _instructions() if w == "ARG" and a.startswith("BASE_IMAGE="))
+    tag = re.search(r"nvidia/cuda:(\d+)\.(\d+)\.\d+-", base)
+    assert tag and list(tag.groups()) == toolkit, (base, cuda["cuda-toolkit"])
+
+
+RULES = """
+import json
+from pathlib import Path
+from snakemake.api import SnakemakeApi
+from snakemake.settings.types import ConfigSettings, OutputSettings, Quietness, ResourceSettings
+
+with SnakemakeApi(OutputSettings(quiet={Quietness.ALL})) as api:
+    workflow = api.workflow(
+        resource_settings=ResourceSettings(cores=1),
+        config_settings=ConfigSettings(configfiles=[Path("config/paper.yaml")]),
+        snakefile=Path("Snakefile"),
+    )._workflow
+    print(json.dumps([
+        {"rule": r.name, "shell": r.is_shell, "run": r.is_run, "image": r.container_img,
+         "local": r.name in workflow._localrules}
+        for r in workflow.rules if not r.norun
+    ]))
+"""
+
+
+def test_every_command_of_the_paper_plan_runs_in_the_image():
+    """What `--sdm apptainer` does with the plan, checked without the binary: each rule that
+    runs a command is a shell rule carrying the profile's image. A `run:` block executes in
+    Snakemake's own process, outside any container, so it must be a local rule."""
+    result = subprocess.run(
+        [sys.executable, "-c", RULES], capture_output=True, text=True, cwd=ROOT, check=False
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    rules = json.loads(result.stdout.strip().splitlines()[-1])
+    image = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())["container"]
+    assert {"explore", "adapt", "dense", "figures", "report"} <= {r["rule"] for r in rules}
+    for rule in rules:
+        if rule["run"]:
+            assert rule["local"], rule
+        else:
+            assert rule["shell"] and rule["image"] == image, rule
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +153,10 @@ def test_slurm_profile_plans_the_paper_run(orchestrator):
 def test_apptainer_dry_run_where_apptainer_exists():
     binary = shutil.which("apptainer") or shutil.which("singularity")
     if binary is None:
-        reason = "no apptainer/singularity binary on this machine (Debian 12 has no package)"
+        reason = (
+            "no apptainer/singularity binary on this machine: Debian 12 has no package, and "
+            "Debian's only one (sid) needs glibc >= 2.38"
+        )
         print(reason)
         pytest.skip(reason)
     snakemake = Path(sys.executable).parent / "snakemake"

@@ -1,5 +1,8 @@
 rule scope:
-    """The effective pipeline config, as the analysis stages read it (reruns when it changes)."""
+    """The effective pipeline config, as the analysis stages read it (reruns when it changes).
+    Local: a `run:` block executes in Snakemake's own process, never on a cluster node or in
+    the container."""
+    localrule: True
     output:
         f"{RESULTS}/pipeline_config.yaml",
     params:
