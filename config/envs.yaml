@@ -48,7 +48,10 @@ envs:
     faucet_model_id: "5007"
     spawn_xy: [[0.0, 0.0]]
     tasks: {turn: success}
-    reward_mode: sparse        # ManiSkill 3.0.1 TurnFaucet has no dense reward
+    # ManiSkill 3.0.1's TurnFaucet has no dense reward: ManiSkill2's shaped one (the paper's),
+    # rebuilt in focus/envs/faucet_reward.py, with ManiSkill2's scales and weights.
+    dense_reward: {reach_scale: 5.0, angle_scale: 2.0, turn_weight: 3.0, progress_weight: 5.0,
+                   success: 10.0, points: 256}
     camera_pose: {eye: [0.35, 0.1, 0.4], target: [-0.05, 0.0, 0.08]}
   ms_banana:
     simulator: maniskill

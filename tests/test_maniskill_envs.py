@@ -52,3 +52,42 @@ def test_missing_assets_give_a_clear_error(name, tmp_path, monkeypatch):
         make_env(name)
     with pytest.raises(MissingAssetsError, match=str(tmp_path)):
         check_assets(load_env_config(name))
+
+
+def test_faucet_dense_reward_follows_reach_and_turn():
+    """The shaped reward in the real simulator: it rises as the gripper nears the handle,
+    rises again as the handle turns towards its target, and is the success reward (1 per
+    frame, normalised) once the handle is past the target."""
+    env = make_env("ms_faucet")
+    sim = env.backend._env
+    try:
+        env.reset(seed=0)
+        hold = np.zeros(4, dtype=np.float32)
+        start_distance = float(sim.finger_handle_distance()[0])
+        _, start_reward, *_ = env.step(hold)
+        for _ in range(15):
+            state = env.backend.object_state()
+            above = state.position[0] + np.array([0.0, 0.0, 0.05]) - state.gripper_position
+            action = np.append(np.clip(above / 0.2, -0.5, 0.5), 0.0).astype(np.float32)
+            env.step(action)
+        near_distance = float(sim.finger_handle_distance()[0])
+        _, near_reward, *_ = env.step(hold)
+        assert near_distance < start_distance - 0.05, (start_distance, near_distance)
+        assert near_reward > start_reward + 0.05, (start_reward, near_reward)
+
+        joint = sim.target_switch_link.joint.active_index[0]
+        target = float(sim.target_angle[0])
+        qpos = sim.faucet.get_qpos()
+        qpos[:, joint] = target / 2
+        sim.faucet.set_qpos(qpos)
+        _, half_reward, *_ = env.step(hold)
+        _, held_reward, *_ = env.step(hold)
+        assert half_reward > held_reward > near_reward, (near_reward, held_reward, half_reward)
+
+        qpos[:, joint] = target + 0.05
+        sim.faucet.set_qpos(qpos)
+        _, success_reward, _, _, info = env.step(hold)
+        assert info["sparse"]["turn"] > 0
+        assert success_reward == pytest.approx(env.config.action_repeat * 1.0)
+    finally:
+        env.close()

@@ -15,6 +15,7 @@ import numpy as np
 from focus.envs.assets import check_assets
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
 from focus.envs.config import EnvConfig
+from focus.envs.faucet_reward import FaucetReward, min_distance, transform
 
 _IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
 _MM_PER_M = 1000.0
@@ -26,8 +27,10 @@ def _fixed_pose_envs() -> dict[str, type]:
     if _REGISTERED:
         return _REGISTERED
     import torch
+    import trimesh
     from mani_skill.envs.tasks.tabletop.pick_single_ycb import PickSingleYCBEnv
     from mani_skill.envs.tasks.tabletop.turn_faucet import TurnFaucetEnv
+    from mani_skill.utils.geometry.trimesh_utils import get_component_mesh
     from mani_skill.utils.registration import register_env
     from mani_skill.utils.structs.pose import Pose
 
@@ -56,15 +59,30 @@ def _fixed_pose_envs() -> dict[str, type]:
 
     @register_env("FocusTurnFaucet-v1")
     class FixedTurnFaucet(TurnFaucetEnv):
-        def __init__(self, *args, model_id: str, spawn_xy: tuple[float, float], **kwargs):
+        """TurnFaucet with one model at a fixed pose, and a shaped reward (faucet_reward)."""
+
+        SUPPORTED_REWARD_MODES = ("normalized_dense", "dense", "sparse", "none")
+
+        def __init__(
+            self,
+            *args,
+            model_id: str,
+            spawn_xy: tuple[float, float],
+            dense_reward: dict[str, float] | None = None,
+            **kwargs,
+        ):
             self.focus_model_id = model_id
             self.focus_spawn_xy = spawn_xy
+            self.focus_reward = FaucetReward(**dense_reward) if dense_reward else None
+            self.focus_points: tuple[torch.Tensor, ...] | None = None
             super().__init__(*args, **kwargs)
 
         def _load_scene(self, options: dict) -> None:
             self.train_info = {self.focus_model_id: self.train_info[self.focus_model_id]}
             self.all_model_ids = np.array([self.focus_model_id])
             super()._load_scene(options)
+            # Radians left to the target angle at the previous frame (the progress term).
+            self.focus_previous_to_go = torch.zeros(self.num_envs, device=self.device)
 
         def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
             super()._initialize_episode(env_idx, options)
@@ -78,6 +96,49 @@ def _fixed_pose_envs() -> dict[str, type]:
             self.target_link_pos = (link.pose * link.cmass_local_pose).p
             joint_pose = link.joint.get_global_pose().to_transformation_matrix()
             self.target_joint_axis[env_idx] = joint_pose[env_idx, :3, 0]
+            to_go = self.target_angle - self.current_angle
+            self.focus_previous_to_go[env_idx] = to_go[env_idx]
+
+        def _link_points(self) -> tuple[torch.Tensor, ...]:
+            """Surface points, in link frames, of the handle and the two fingers (sampled
+            once; every env holds the same model)."""
+            if self.focus_points is None:
+                assert self.focus_reward is not None
+                links = (self.target_switch_link, self.agent.finger1_link, self.agent.finger2_link)
+                self.focus_points = tuple(
+                    torch.as_tensor(
+                        trimesh.sample.sample_surface(
+                            get_component_mesh(link._objs[0], to_world_frame=False),
+                            self.focus_reward.points,
+                            seed=0,
+                        )[0],
+                        dtype=torch.float32,
+                        device=self.device,
+                    )
+                    for link in links
+                )
+            return self.focus_points
+
+        def finger_handle_distance(self) -> torch.Tensor:
+            """(B,) metres between the nearest points of a finger and the handle."""
+            links = (self.target_switch_link, self.agent.finger1_link, self.agent.finger2_link)
+            handle, *fingers = (
+                transform(points, link.pose.to_transformation_matrix())
+                for points, link in zip(self._link_points(), links, strict=True)
+            )
+            return torch.minimum(*(min_distance(handle, finger) for finger in fingers))
+
+        def compute_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
+            if self.focus_reward is None:
+                raise ValueError("FocusTurnFaucet-v1: a dense reward needs `dense_reward`")
+            to_go = self.target_angle - self.current_angle
+            previous, self.focus_previous_to_go = self.focus_previous_to_go, to_go.clone()
+            distance = self.finger_handle_distance()
+            return self.focus_reward(distance, to_go, previous, info["success"])
+
+        def compute_normalized_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
+            reward = self.compute_dense_reward(obs, action, info)
+            return reward / self.focus_reward.success
 
     _REGISTERED.update(ycb="FocusPickSingleYCB-v1", faucet="FocusTurnFaucet-v1")
     return _REGISTERED
@@ -102,10 +163,12 @@ class ManiSkillBackend(SimBackend):
         if "camera_pose" in sim:
             pose = sapien_utils.look_at(sim["camera_pose"]["eye"], sim["camera_pose"]["target"])
             camera[sim["camera_name"]] = {"pose": pose}
+        extra = {} if kind == "ycb" else {"dense_reward": sim.get("dense_reward")}
         self._env = gym.make(
             env_id,
             model_id=model_id,
             spawn_xy=config.spawn_xy[0],
+            **extra,
             obs_mode="rgb+depth+segmentation",
             control_mode=sim["control_mode"],
             reward_mode=sim["reward_mode"],
