@@ -2,6 +2,10 @@
 
 Prints, per agent and preset: ms per full update (world model + both actor-critics), ms per
 world-model step alone, peak memory, and the FOCUS / Dreamer full-update ratio per preset.
+It also counts, for one update, the floating-point operations of its matrix products and
+convolutions (torch's FlopCounterMode) and the number of dispatched tensor operations, which
+is about the number of GPU kernel launches. Together they bound an update's time on any
+device: FLOPs / throughput when compute-bound, ops x launch latency when latency-bound.
 Also times the chunked particle-based entropy at M = 16,384 points of 2,304 dims.
 
     python benchmarks/bench_update.py [--presets paper small] [--repeats 3] [--objects 2]
@@ -10,12 +14,15 @@ Also times the chunked particle-based entropy at M = 16,384 points of 2,304 dims
 from __future__ import annotations
 
 import argparse
+import math
 import resource
 import time
 
 import gymnasium as gym
 import numpy as np
 import torch
+from torch.utils._python_dispatch import TorchDispatchMode
+from torch.utils.flop_counter import FlopCounterMode
 
 from focus.agents import load_agent_config, make_agent
 from focus.agents.entropy import pbe_reward
@@ -61,7 +68,33 @@ def peak_mb(device: torch.device) -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def measure(name: str, preset: str, objects: int, repeats: int) -> tuple[float, float, float]:
+def distance_flops(x1_shape, x2_shape, *args, out_shape=None, **kwargs) -> int:
+    """Pairwise distances as a matrix product (torch's route for large sets): 2 M N D."""
+    return 2 * math.prod(out_shape) * x1_shape[-1]
+
+
+DISTANCES = {
+    torch.ops.aten._euclidean_dist: distance_flops,
+    torch.ops.aten._cdist_forward: distance_flops,
+}
+
+
+class OpCounter(TorchDispatchMode):
+    """Counts the tensor operations dispatched to the backend."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.ops = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        self.ops += 1
+        return func(*args, **(kwargs or {}))
+
+
+def measure(
+    name: str, preset: str, objects: int, repeats: int
+) -> tuple[float, float, float, float, int]:
+    """ms per update, ms per world-model step, peak MB, GFLOP and ops per update."""
     cfg = load_agent_config(name, preset)
     obs, act = spaces(objects)
     agent = make_agent(name, obs, act, cfg)
@@ -86,7 +119,10 @@ def measure(name: str, preset: str, objects: int, repeats: int) -> tuple[float, 
         agent.model_opt.step()
     sync(device)
     model = (time.perf_counter() - start) / repeats * 1000
-    return full, model, peak_mb(device)
+    peak = peak_mb(device)
+    with FlopCounterMode(display=False, custom_mapping=DISTANCES) as flops, OpCounter() as ops:
+        agent.update(data)
+    return full, model, peak, flops.get_total_flops() / 1e9, ops.ops
 
 
 def main() -> None:
@@ -98,14 +134,25 @@ def main() -> None:
     args = parser.parse_args()
     device = "cuda" if torch.cuda.is_available() else f"cpu ({torch.get_num_threads()} threads)"
     print(f"device: {device}; objects: {args.objects}; peak memory: CUDA allocator or process RSS")
-    print(f"{'agent':<8} {'preset':<6} {'update ms':>10} {'wm step ms':>11} {'peak MB':>9}")
+    print(
+        f"{'agent':<8} {'preset':<6} {'update ms':>10} {'wm step ms':>11} {'peak MB':>9} "
+        f"{'GFLOP':>8} {'ops':>7}"
+    )
     for preset in args.presets:
-        full = {}
+        full, gflop = {}, {}
         for name in args.agents:
-            full[name], model, peak = measure(name, preset, args.objects, args.repeats)
-            print(f"{name:<8} {preset:<6} {full[name]:>10.1f} {model:>11.1f} {peak:>9.0f}")
+            full[name], model, peak, gflop[name], ops = measure(
+                name, preset, args.objects, args.repeats
+            )
+            print(
+                f"{name:<8} {preset:<6} {full[name]:>10.1f} {model:>11.1f} {peak:>9.0f} "
+                f"{gflop[name]:>8.1f} {ops:>7}"
+            )
         if "focus" in full and "dreamer" in full:
-            print(f"FOCUS / Dreamer update ratio ({preset}): {full['focus'] / full['dreamer']:.2f}")
+            print(
+                f"FOCUS / Dreamer ({preset}): update time {full['focus'] / full['dreamer']:.2f}, "
+                f"FLOPs {gflop['focus'] / gflop['dreamer']:.2f}"
+            )
     points = torch.randn(16384, 2304, device="cuda" if torch.cuda.is_available() else "cpu")
     before = peak_mb(points.device)
     start = time.perf_counter()
