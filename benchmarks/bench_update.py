@@ -16,7 +16,9 @@ from __future__ import annotations
 import argparse
 import math
 import resource
+import threading
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -62,10 +64,42 @@ def sync(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
-def peak_mb(device: torch.device) -> float:
-    if device.type == "cuda":
-        return torch.cuda.max_memory_allocated(device) / 2**20
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+class PeakMemory:
+    """Peak memory (MB) while the block runs: the CUDA allocator's peak on CUDA; on the CPU the
+    process's resident set, sampled every 5 ms (ru_maxrss never falls, so it cannot tell one
+    agent's peak from an earlier one's)."""
+
+    def __init__(self, device: torch.device) -> None:
+        self.device = device
+        self.start = self.peak = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+
+    @staticmethod
+    def resident_mb() -> float:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+        return pages * resource.getpagesize() / 2**20
+
+    def _sample(self) -> None:
+        while not self._stop.wait(0.005):
+            self.peak = max(self.peak, self.resident_mb())
+
+    def __enter__(self) -> PeakMemory:
+        if self.device.type == "cuda":
+            torch.cuda.reset_peak_memory_stats(self.device)
+            self.start = torch.cuda.memory_allocated(self.device) / 2**20
+        else:
+            self.start = self.peak = self.resident_mb()
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.device.type == "cuda":
+            self.peak = torch.cuda.max_memory_allocated(self.device) / 2**20
+        else:
+            self._stop.set()
+            self._thread.join()
+            self.peak = max(self.peak, self.resident_mb())
 
 
 def distance_flops(x1_shape, x2_shape, *args, out_shape=None, **kwargs) -> int:
@@ -99,27 +133,26 @@ def measure(
     obs, act = spaces(objects)
     agent = make_agent(name, obs, act, cfg)
     device = agent.device
-    if device.type == "cuda":
-        torch.cuda.reset_peak_memory_stats(device)
     data = random_batch(cfg.batch_size, cfg.batch_length, objects)
-    agent.update(data)  # warm-up
-    sync(device)
-    start = time.perf_counter()
-    for _ in range(repeats):
-        agent.update(data)
-    sync(device)
-    full = (time.perf_counter() - start) / repeats * 1000
-    tensors = {k: torch.as_tensor(v, device=device) for k, v in data.items()}
-    start = time.perf_counter()
-    for _ in range(repeats):
-        with agent._autocast():
-            out = agent.wm.loss(tensors)
-        agent.model_opt.zero_grad(set_to_none=True)
-        out.loss.backward()
-        agent.model_opt.step()
-    sync(device)
-    model = (time.perf_counter() - start) / repeats * 1000
-    peak = peak_mb(device)
+    with PeakMemory(device) as memory:
+        agent.update(data)  # warm-up
+        sync(device)
+        start = time.perf_counter()
+        for _ in range(repeats):
+            agent.update(data)
+        sync(device)
+        full = (time.perf_counter() - start) / repeats * 1000
+        tensors = {k: torch.as_tensor(v, device=device) for k, v in data.items()}
+        start = time.perf_counter()
+        for _ in range(repeats):
+            with agent._autocast():
+                out = agent.wm.loss(tensors)
+            agent.model_opt.zero_grad(set_to_none=True)
+            out.loss.backward()
+            agent.model_opt.step()
+        sync(device)
+        model = (time.perf_counter() - start) / repeats * 1000
+    peak = memory.peak
     with FlopCounterMode(display=False, custom_mapping=DISTANCES) as flops, OpCounter() as ops:
         agent.update(data)
     return full, model, peak, flops.get_total_flops() / 1e9, ops.ops
@@ -133,7 +166,7 @@ def main() -> None:
     parser.add_argument("--objects", type=int, default=2)
     args = parser.parse_args()
     device = "cuda" if torch.cuda.is_available() else f"cpu ({torch.get_num_threads()} threads)"
-    print(f"device: {device}; objects: {args.objects}; peak memory: CUDA allocator or process RSS")
+    print(f"device: {device}; objects: {args.objects}; peak MB: CUDA allocator or process RSS")
     print(
         f"{'agent':<8} {'preset':<6} {'update ms':>10} {'wm step ms':>11} {'peak MB':>9} "
         f"{'GFLOP':>8} {'ops':>7}"
@@ -154,13 +187,14 @@ def main() -> None:
                 f"FLOPs {gflop['focus'] / gflop['dreamer']:.2f}"
             )
     points = torch.randn(16384, 2304, device="cuda" if torch.cuda.is_available() else "cpu")
-    before = peak_mb(points.device)
-    start = time.perf_counter()
-    pbe_reward(points, k=30, budget_mb=64)
-    sync(points.device)
+    with PeakMemory(points.device) as memory:
+        start = time.perf_counter()
+        pbe_reward(points, k=30, budget_mb=64)
+        sync(points.device)
+        elapsed = (time.perf_counter() - start) * 1000
     print(
-        f"PBE M=16384 D=2304 k=30: {(time.perf_counter() - start) * 1000:.0f} ms, "
-        f"peak memory +{peak_mb(points.device) - before:.0f} MB"
+        f"PBE M=16384 D=2304 k=30: {elapsed:.0f} ms, "
+        f"peak memory +{memory.peak - memory.start:.0f} MB"
     )
 
 
