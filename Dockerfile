@@ -33,6 +33,13 @@ WORKDIR /opt/focus
 COPY scripts/install.sh scripts/install.sh
 RUN scripts/install.sh system && rm -rf /var/lib/apt/lists/*
 
+# Loader manifests for the NVIDIA driver's Vulkan (SAPIEN) and EGL (MuJoCo) libraries. The
+# libraries come from the host (`apptainer --nv`, or the NVIDIA container runtime), but these
+# manifests often do not, or land where SAPIEN does not look; without them both renderers
+# fall back to the CPU (lavapipe, llvmpipe).
+COPY docker/nvidia/nvidia_icd.json /usr/share/vulkan/icd.d/nvidia_icd.json
+COPY docker/nvidia/10_nvidia.json /usr/share/glvnd/egl_vendor.d/10_nvidia.json
+
 # The project from the lock file, then the assets: the YCB set and faucet model 5007.
 COPY . .
 RUN scripts/install.sh python \

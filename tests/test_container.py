@@ -48,6 +48,14 @@ def test_dockerfile_uses_the_shared_install_script_lock_and_assets():
     user = [args for word, args in steps if word == "USER"]
     assert user and user[-1] not in ("root", "0")
     assert [args for word, args in steps if word == "CMD"][-1] == '["focus", "--help"]'
+    # The NVIDIA loader manifests, where the Vulkan and EGL (glvnd) loaders look for them.
+    copies = dict(reversed(args.split()) for word, args in steps if word == "COPY")
+    for destination, library in (
+        ("/usr/share/vulkan/icd.d/nvidia_icd.json", "libGLX_nvidia.so.0"),
+        ("/usr/share/glvnd/egl_vendor.d/10_nvidia.json", "libEGL_nvidia.so.0"),
+    ):
+        manifest = json.loads((ROOT / copies[destination]).read_text())
+        assert manifest["ICD"]["library_path"] == library
     ignored = (ROOT / ".dockerignore").read_text().split()
     assert {"results", "reports", ".venv"} <= set(ignored)
 
