@@ -167,6 +167,17 @@ def main() -> None:
     args = parser.parse_args()
     device = "cuda" if torch.cuda.is_available() else f"cpu ({torch.get_num_threads()} threads)"
     print(f"device: {device}; objects: {args.objects}; peak MB: CUDA allocator or process RSS")
+    # First, while the heap holds no freed memory that would hide its growth.
+    points = torch.randn(16384, 2304, device="cuda" if torch.cuda.is_available() else "cpu")
+    with PeakMemory(points.device) as memory:
+        start = time.perf_counter()
+        pbe_reward(points, k=30, budget_mb=64)
+        sync(points.device)
+        elapsed = (time.perf_counter() - start) * 1000
+    print(
+        f"PBE M=16384 D=2304 k=30: {elapsed:.0f} ms, "
+        f"peak memory +{memory.peak - memory.start:.0f} MB"
+    )
     print(
         f"{'agent':<8} {'preset':<6} {'update ms':>10} {'wm step ms':>11} {'peak MB':>9} "
         f"{'GFLOP':>8} {'ops':>7}"
@@ -186,16 +197,6 @@ def main() -> None:
                 f"FOCUS / Dreamer ({preset}): update time {full['focus'] / full['dreamer']:.2f}, "
                 f"FLOPs {gflop['focus'] / gflop['dreamer']:.2f}"
             )
-    points = torch.randn(16384, 2304, device="cuda" if torch.cuda.is_available() else "cpu")
-    with PeakMemory(points.device) as memory:
-        start = time.perf_counter()
-        pbe_reward(points, k=30, budget_mb=64)
-        sync(points.device)
-        elapsed = (time.perf_counter() - start) * 1000
-    print(
-        f"PBE M=16384 D=2304 k=30: {elapsed:.0f} ms, "
-        f"peak memory +{memory.peak - memory.start:.0f} MB"
-    )
 
 
 if __name__ == "__main__":

@@ -16,16 +16,23 @@ def chunk_rows(points: int, budget_mb: int) -> int:
 
 @torch.no_grad()
 def pbe_reward(points: torch.Tensor, k: int, budget_mb: int) -> torch.Tensor:
-    """(M, D) -> (M,) rewards, in float32."""
+    """(M, D) -> (M,) rewards, in float32.
+
+    Squared distances come from |a|^2 + |b|^2 - 2 a.b with the norms computed once, so each
+    block costs one (rows, M) matrix (torch.cdist would copy all M points again per block);
+    the k nearest are picked on squared distances and only they are square-rooted.
+    """
     points = points.float()
     total = points.shape[0]
     k = min(k, total)
     rows = chunk_rows(total, budget_mb)
+    squared = points.square().sum(-1)
     rewards = torch.empty(total, device=points.device)
     for start in range(0, total, rows):
         block = points[start : start + rows]
-        distances = torch.cdist(block, points)
-        nearest = distances.topk(k, dim=-1, largest=False).values
+        distances = torch.addmm(squared[None, :], block, points.T, alpha=-2.0)
+        distances += squared[start : start + rows, None]
+        nearest = distances.topk(k, dim=-1, largest=False).values.clamp_(min=0).sqrt_()
         rewards[start : start + rows] = torch.log1p(nearest.mean(-1))
     return rewards
 
