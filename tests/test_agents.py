@@ -112,3 +112,22 @@ def test_state_dict_round_trip(name):
     assert metrics_a == metrics_b
     for pa, pb in zip(a.wm.parameters(), b.wm.parameters(), strict=True):
         torch.testing.assert_close(pa, pb, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("name", AGENTS)
+def test_bf16_autocast_updates_learn_and_act(name):
+    """The mixed-precision path that CUDA takes (bf16 autocast), run on the CPU: updates stay
+    finite and lower the world-model loss, and actions come back as float32."""
+    agent = _agent(name, objects=2, precision="bf16")
+    assert agent.amp_dtype == torch.bfloat16
+    data = batch(4, 8, 2)
+    first = agent.update(data)
+    for _ in range(49):
+        last = agent.update(data)
+    assert all(math.isfinite(v) for v in last.values()), last
+    # fp32 on the same batch: FOCUS 0.63 of the first loss after 50 updates, the others 0.23.
+    assert last["model_loss"] < 0.75 * first["model_loss"], (first, last)
+    obs = {k: data[k][:, 0] for k in ("rgb", "depth", "segmentation", "proprio")}
+    actions, _ = agent.policy(obs, None, "explore")
+    assert actions.dtype == np.float32 and actions.shape == (4, 4)
+    assert np.all(np.abs(actions) <= 1)
