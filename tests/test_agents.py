@@ -131,3 +131,18 @@ def test_bf16_autocast_updates_learn_and_act(name):
     actions, _ = agent.policy(obs, None, "explore")
     assert actions.dtype == np.float32 and actions.shape == (4, 4)
     assert np.all(np.abs(actions) <= 1)
+
+
+@pytest.mark.slow
+def test_compiled_agent_matches_eager():
+    """`compile: true` (torch.compile of encoder and decoder) changes no numbers: one update
+    gives the eager agent's losses, and the compiled agent acts."""
+    data = batch(4, 8, 2)
+    eager = _agent("focus", objects=2, seed=0).update(data)
+    agent = _agent("focus", objects=2, seed=0, compile=True)
+    compiled = agent.update(data)
+    for key in ("model_loss", "mask_loss", "object_recon_loss", "kl"):
+        assert compiled[key] == pytest.approx(eager[key], rel=1e-4), key
+    obs = {k: data[k][0, 0] for k in ("rgb", "depth", "segmentation", "proprio")}
+    action, _ = agent.policy(obs, None, "explore")
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1)
