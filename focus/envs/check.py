@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from focus import provenance
 from focus.envs.base import ObjectCentricEnv
 from focus.envs.metrics import EpisodeMetrics
 from focus.envs.registry import make_env
@@ -119,6 +120,7 @@ def check_env(name: str, out: Path, seed: int = 0, **overrides: Any) -> dict[str
             "agent_steps_per_s": {"random": random_sps, "scripted": scripted_sps},
             "episodes": {"random": random_row, "scripted": scripted_row},
             "versions": env.backend.versions(),
+            "code": provenance.code(),
         }
     finally:
         env.close()

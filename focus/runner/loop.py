@@ -19,6 +19,7 @@ import numpy as np
 import torch
 import yaml
 
+from focus import provenance
 from focus.agents import load_agent_config, make_agent
 from focus.agents.agent import Agent
 from focus.config import to_dict
@@ -376,6 +377,7 @@ class Run:
             "evaluations": counters.evals,
             "sparse_found_episodes": found,
             "wall_seconds_last_session": wall,
+            "code": provenance.code(),
         }
 
 
