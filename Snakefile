@@ -13,6 +13,14 @@ validate(config, "workflow/schemas/config.schema.yaml")
 container: config["container"]
 
 
+# Every job imports this checkout's `focus` and reads its config/, inside the container too
+# (the image's copy would otherwise run): the code and config Snakemake tracks are what runs,
+# and the image supplies only the pinned environment.
+shell.prefix(
+    f"set -euo pipefail; export PYTHONPATH='{workflow.basedir}'${{{{PYTHONPATH:+:$PYTHONPATH}}}}; "
+)
+
+
 include: "workflow/rules/common.smk"
 include: "workflow/rules/envcheck.smk"
 include: "workflow/rules/dense.smk"

@@ -1,8 +1,10 @@
 """The Snakemake workflow: planned jobs per profile, schema validation, and the `ci` profile
 end to end with real simulators (tables, figures, report; reruns only what changed)."""
 
+import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -13,13 +15,13 @@ ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
 
 
-def _snakemake(*args, check=True):
+def _snakemake(*args, check=True, cwd=ROOT):
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
     result = subprocess.run(
         [str(SNAKEMAKE), "--cores", "2", *args],
         capture_output=True,
         text=True,
-        cwd=ROOT,
+        cwd=cwd,
         env=env,
         check=False,
     )
@@ -111,3 +113,22 @@ def test_ci_profile_end_to_end(tmp_path):
         "all": 1,
         "total": 6,
     }
+
+
+@pytest.mark.slow
+def test_jobs_run_the_checkout_they_belong_to(tmp_path):
+    """A job imports the `focus` of the workflow's own checkout, not whichever copy is
+    installed (in the container, the image's): here a copy of the repository, run with the
+    environment whose editable install points at this one."""
+    copy = tmp_path / "checkout"
+    tracked = subprocess.run(
+        ["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True
+    ).stdout.split()
+    for name in tracked:
+        (copy / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, copy / name)
+    card = tmp_path / "results" / "envcheck" / "rs_lift" / "card.json"
+    paths = [f"results={tmp_path / 'results'}", f"reports={tmp_path / 'reports'}"]
+    _snakemake(str(card), "--configfile", "config/ci.yaml", "--config", *paths, cwd=copy)
+    code = json.loads(card.read_text())["code"]
+    assert code == {"package": str(copy / "focus"), "commit": None}
