@@ -99,12 +99,14 @@ def _fixed_pose_envs() -> dict[str, type]:
             to_go = self.target_angle - self.current_angle
             self.focus_previous_to_go[env_idx] = to_go[env_idx]
 
+        def _reward_links(self) -> tuple[Any, Any, Any]:
+            return (self.target_switch_link, self.agent.finger1_link, self.agent.finger2_link)
+
         def _link_points(self) -> tuple[torch.Tensor, ...]:
             """Surface points, in link frames, of the handle and the two fingers (sampled
             once; every env holds the same model)."""
             if self.focus_points is None:
                 assert self.focus_reward is not None
-                links = (self.target_switch_link, self.agent.finger1_link, self.agent.finger2_link)
                 self.focus_points = tuple(
                     torch.as_tensor(
                         trimesh.sample.sample_surface(
@@ -115,18 +117,17 @@ def _fixed_pose_envs() -> dict[str, type]:
                         dtype=torch.float32,
                         device=self.device,
                     )
-                    for link in links
+                    for link in self._reward_links()
                 )
             return self.focus_points
 
         def finger_handle_distance(self) -> torch.Tensor:
             """(B,) metres between the nearest points of a finger and the handle."""
-            links = (self.target_switch_link, self.agent.finger1_link, self.agent.finger2_link)
-            handle, *fingers = (
+            handle, left, right = (
                 transform(points, link.pose.to_transformation_matrix())
-                for points, link in zip(self._link_points(), links, strict=True)
+                for points, link in zip(self._link_points(), self._reward_links(), strict=True)
             )
-            return torch.minimum(*(min_distance(handle, finger) for finger in fingers))
+            return torch.minimum(min_distance(handle, left), min_distance(handle, right))
 
         def compute_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
             if self.focus_reward is None:
