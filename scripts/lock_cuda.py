@@ -35,7 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements" / "lock.txt"
 OUT = ROOT / "requirements" / "lock-cuda.txt"
 PYTHON = (3, 11)
-PLATFORMS = [f"manylinux_2_{minor}_x86_64" for minor in range(39, 16, -1)] + [
+GLIBC_MINOR = 35  # the image's Ubuntu 22.04 has glibc 2.35: no newer manylinux wheel installs
+PLATFORMS = [f"manylinux_2_{minor}_x86_64" for minor in range(GLIBC_MINOR, 16, -1)] + [
     "manylinux2014_x86_64",
     "manylinux2010_x86_64",
     "manylinux1_x86_64",
