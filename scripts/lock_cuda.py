@@ -24,7 +24,6 @@ import urllib.request
 import zipfile
 from pathlib import Path
 
-from packaging.markers import Marker
 from packaging.requirements import Requirement
 from packaging.specifiers import SpecifierSet
 from packaging.tags import compatible_tags, cpython_tags
@@ -149,7 +148,7 @@ def requirements(metadata: str, extras: set[str]) -> list[Requirement]:
         if not line.startswith("Requires-Dist:"):
             continue
         requirement = Requirement(line.split(":", 1)[1].strip())
-        marker: Marker | None = requirement.marker
+        marker = requirement.marker
         if marker is None or any(
             marker.evaluate({**ENVIRONMENT, "extra": extra}) for extra in extras | {""}
         ):

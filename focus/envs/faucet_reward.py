@@ -4,16 +4,13 @@ ManiSkill 3.0.1 ships TurnFaucet with a sparse reward only. The paper's dense ta
 ManiSkill2's TurnFaucet, whose shaped reward has three terms, rebuilt here: reaching (the
 fingers' distance to the handle), how close the handle is to its target angle, and the
 progress towards it since the previous frame; success pays a fixed reward instead.
-Tensor methods only, so that reading the env config does not import torch.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    import torch
+import torch
 
 
 @dataclass(frozen=True)
