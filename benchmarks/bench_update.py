@@ -145,7 +145,7 @@ def measure(
         tensors = {k: torch.as_tensor(v, device=device) for k, v in data.items()}
         start = time.perf_counter()
         for _ in range(repeats):
-            with agent._autocast():
+            with agent.autocast():
                 out = agent.wm.loss(tensors)
             agent.model_opt.zero_grad(set_to_none=True)
             out.loss.backward()

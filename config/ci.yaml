@@ -8,9 +8,11 @@ seeds: [0]
 dense:
   envs: [rs_lift]
   agents: [focus, dreamer]
+probe:
+  envs: [rs_lift]
+  # its budget: `probe` in config/runs/<profile>.yaml
 recon:
   envs: [rs_lift]
-  steps: 12
 env_notes:
   ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
   ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"

@@ -8,9 +8,10 @@ seeds: [0, 1, 2]
 dense:
   envs: [rs_lift, rs_stack, ms_faucet]
   agents: [focus, dreamer]
+probe:
+  envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]
 recon:
   envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]
-  steps: 40
 env_notes: {}
 results: results
 container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile

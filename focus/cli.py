@@ -75,18 +75,43 @@ def _train(args: argparse.Namespace) -> None:
 def _recon(args: argparse.Namespace) -> None:
     from focus.runner.recon import write_recon
 
-    errors = write_recon(
+    records = write_recon(
         args.env,
         Path(args.focus_run),
         Path(args.dreamer_run),
+        Path(args.data),
         Path(args.out),
-        steps=args.steps,
-        seed=args.seed,
         columns=args.columns,
     )
-    for model, values in errors.items():
-        text = ", ".join(f"{k} {v:.4f}" for k, v in values.items())
-        print(f"{model}: masked MSE {text}")
+    for row in records:
+        if row["split"] == "moved" and row["metric"] == "rgb_mse":
+            print(f"{row['model']} {row['object']}: moved-frame RGB MSE {row['value']:.4f}")
+
+
+def _probe_config(args: argparse.Namespace):
+    from focus.runner.config import load_run_config
+
+    return load_run_config(args.profile, _parse_overrides(args.set))
+
+
+def _probe_data(args: argparse.Namespace) -> None:
+    from focus.probe.dataset import record_dataset
+
+    cfg = _probe_config(args)
+    manifest = record_dataset(args.env, cfg.probe, Path(args.out), args.seed, cfg.env_overrides)
+    counts = {split: len(eps) for split, eps in manifest["episodes"].items()}
+    print(f"probe data {args.env}: {counts} episodes in {args.out}")
+
+
+def _probe(args: argparse.Namespace) -> None:
+    from focus.probe.train import run_probe
+
+    cfg = _probe_config(args)
+    summary = run_probe(
+        args.env, Path(args.data), Path(args.out), cfg.probe, args.seed, cfg.log_every
+    )
+    rates = ", ".join(f"{m} {s:.3f} s" for m, s in summary["seconds_per_update"].items())
+    print(f"probe {args.env}: {summary['updates']} updates ({rates} per update) in {args.out}")
 
 
 def _analysis(args: argparse.Namespace) -> None:
@@ -139,15 +164,29 @@ def build_parser() -> argparse.ArgumentParser:
     _add_training(sub, "adapt", "adaptation stage: continue an exploration run on its task")
     _add_training(sub, "dense", "dense-task stage: the task actor on the shaped reward")
 
-    recon = sub.add_parser("recon", help="reconstruction figure rows and per-object errors")
+    recon = sub.add_parser(
+        "recon", help="reconstructions of the probe's interaction episodes, per-object errors"
+    )
     recon.add_argument("--env", required=True)
     recon.add_argument("--focus-run", required=True)
     recon.add_argument("--dreamer-run", required=True)
+    recon.add_argument("--data", required=True, help="probe dataset (`focus probe-data`)")
     recon.add_argument("--out", required=True)
-    recon.add_argument("--steps", type=int, default=40, help="agent steps of random actions")
     recon.add_argument("--columns", type=int, default=8, help="frames shown per row")
-    recon.add_argument("--seed", type=int, default=0)
     recon.set_defaults(run=_recon)
+
+    probe_data = sub.add_parser("probe-data", help="record the probe's interaction episodes")
+    probe_data.add_argument("--env", required=True)
+    probe_data.add_argument("--out", required=True, help="dataset directory")
+    probe = sub.add_parser("probe", help="train FOCUS and Dreamer world models on probe data")
+    probe.add_argument("--env", required=True)
+    probe.add_argument("--data", required=True, help="dataset directory of `focus probe-data`")
+    probe.add_argument("--out", required=True, help="directory for metrics, curves and grid")
+    for probe_parser, run in ((probe_data, _probe_data), (probe, _probe)):
+        probe_parser.add_argument("--seed", type=int, default=0)
+        probe_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
+        probe_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
+        probe_parser.set_defaults(run=run)
 
     for stage, text in (
         ("aggregate", "run directories -> tidy data and Tables 1 and 2"),

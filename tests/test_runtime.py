@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from focus.errors import FocusError
 from focus.runner import checkpoint
 from focus.runner.loop import RunSpec, run_stage
 
@@ -131,17 +132,26 @@ def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):
     assert int(checkpoint.load_latest(tmp_path)["step"]) == 1
 
 
-def test_recon_writes_figure_rows_and_per_object_errors(explored, tmp_path):
+def test_recon_scores_the_probes_interaction_episodes(explored, tmp_path):
+    from focus.probe.dataset import record_dataset
+    from focus.runner.config import load_run_config
     from focus.runner.recon import write_recon
 
-    errors = write_recon(
-        "rs_lift", explored["focus"], explored["dreamer"], tmp_path, steps=12, seed=0, columns=4
+    data = tmp_path / "data"
+    record_dataset("rs_lift", load_run_config("ci").probe, data, 0, {})
+    records = write_recon(
+        "rs_lift", explored["focus"], explored["dreamer"], data, tmp_path / "out", columns=4
     )
-    assert (tmp_path / "recon.png").stat().st_size > 10_000
-    with (tmp_path / "recon_error.csv").open(newline="") as f:
+    assert (tmp_path / "out" / "recon.png").stat().st_size > 10_000
+    with (tmp_path / "out" / "recon_error.csv").open(newline="") as f:
         rows = list(csv.DictReader(f))
-    assert {(r["model"], r["object"]) for r in rows} == {
-        (m, o) for m in ("focus", "dreamer") for o in ("cube", "background")
+    assert len(rows) == len(records)
+    cells = {(r["model"], r["split"], r["metric"]) for r in rows}
+    models = ("focus", "focus_slot", "dreamer", "mean_image")
+    assert cells == {
+        (m, s, c) for m in models for s in ("all", "moved") for c in ("rgb_mse", "depth_mse")
     }
-    assert all(0 <= float(r["mse"]) < 1 for r in rows)
-    assert set(errors) == {"focus", "dreamer"}
+    assert {r["object"] for r in rows} == {"cube"}
+    assert all(0 <= float(r["value"]) < 1 for r in rows if r["value"] != "nan")
+    with pytest.raises(FocusError, match="is a dreamer run on rs_lift, not focus"):
+        write_recon("rs_lift", explored["dreamer"], explored["dreamer"], data, tmp_path, 4)

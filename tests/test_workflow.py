@@ -44,13 +44,15 @@ def test_paper_profile_plans_every_job(tmp_path):
         "explore": 5 * 4 * 3,
         "adapt": 7 * 4 * 3,  # seven sparse tasks
         "dense": 3 * 2 * 3,  # Lift, Stack, Turn Faucet x FOCUS, Dreamer x seeds
+        "probe_data": 5,
+        "probe": 5,
         "recon": 5,
         "scope": 1,
         "aggregate": 1,
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 177,
+        "total": 187,
     }
 
 
@@ -59,6 +61,7 @@ def test_default_profile_plans_the_whole_pipeline(tmp_path):
     counts = _job_counts(result.stdout)
     assert counts["explore"] == 8 and counts["adapt"] == 8 and counts["dense"] == 4
     assert counts["envcheck"] == 2 and counts["report"] == 1
+    assert counts["probe_data"] == 2 and counts["probe"] == 2 and counts["recon"] == 2
 
 
 def test_schema_violation_names_the_key(tmp_path):
@@ -88,10 +91,13 @@ def test_ci_profile_end_to_end(tmp_path):
     for stem in ("table1_sparse_found", "table2_exploration"):
         for ext in ("csv", "md", "tex"):
             assert (reports / "tables" / f"{stem}.{ext}").stat().st_size > 0
-    for name in ("dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"):
+    figures = ["dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"]
+    for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
         for ext in ("png", "pdf"):
             assert (reports / "figures" / f"{name}.{ext}").stat().st_size > 1000
     report = (reports / "REPORT.md").read_text()
+    assert "## World-model probe" in report and "| rs_lift | cube |" in report
+    assert "- rs_lift: preset `small`, 6 updates" in report
     assert "CI SCALE" in report and "| FOCUS | RedCube Push | 0.67 |" in report
     assert "env not in the `ci` profile" in report  # e.g. the ManiSkill cells
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr

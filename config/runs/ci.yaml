@@ -14,3 +14,6 @@ log_every: 1
 replay_capacity: 10000
 keep_replay: true
 env_overrides: {episode_steps: 25}
+probe: {preset: small, train_episodes: 3, heldout_episodes: 2, episode_steps: 16,
+        action_noise: 0.2, updates: 6, eval_every: 3, context: 4,
+        moved_distance: 0.02, moved_angle: 0.2}

@@ -14,7 +14,7 @@ from torch import nn
 
 from focus.agents.actor_critic import ActorCritic, frozen, make_optimizer
 from focus.agents.config import AgentConfig
-from focus.agents.world_model import WorldModel
+from focus.agents.world_model import WorldModel, WorldModelOutput
 from focus.nets.rssm import State
 
 Mode = Literal["explore", "task", "eval"]
@@ -80,7 +80,7 @@ class Agent:
         assert decoder is not None
         decoder.compile()
 
-    def _autocast(self) -> contextlib.AbstractContextManager:
+    def autocast(self) -> contextlib.AbstractContextManager:
         if self.amp_dtype is None:
             return contextlib.nullcontext()
         return torch.autocast(self.device.type, dtype=self.amp_dtype)
@@ -88,20 +88,31 @@ class Agent:
     def _tensors(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
         return {k: torch.as_tensor(v, device=self.device) for k, v in batch.items()}
 
-    def update(self, batch: dict[str, Any]) -> dict[str, float]:
-        """One update: world model, then both actor-critics from every posterior state."""
+    def batch_tensors(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
+        """A replay batch on the agent's device, actions and rewards as float32."""
         data = self._tensors(batch)
         data["action"] = data["action"].float()
         data["reward"] = data["reward"].float()
-        with self._autocast():
+        return data
+
+    def train_world_model(
+        self, data: dict[str, torch.Tensor]
+    ) -> tuple[WorldModelOutput, dict[str, torch.Tensor]]:
+        """One optimiser step of the world model on a batch from `batch_tensors`."""
+        with self.autocast():
             out = self.wm.loss(data)
         self.model_opt.zero_grad(set_to_none=True)
         out.loss.backward()
         grad_norm = nn.utils.clip_grad_norm_(self.wm.parameters(), self.cfg.model_opt.clip)
         self.model_opt.step()
-        metrics = {**out.metrics, "model_grad_norm": grad_norm}
+        return out, {**out.metrics, "model_grad_norm": grad_norm}
+
+    def update(self, batch: dict[str, Any]) -> dict[str, float]:
+        """One update: world model, then both actor-critics from every posterior state."""
+        data = self.batch_tensors(batch)
+        out, metrics = self.train_world_model(data)
         post = out.post.detach()
-        with frozen(self.wm), self._autocast():
+        with frozen(self.wm), self.autocast():
             task = self.task.update(self.wm.rssm, post, lambda f, s, a: self.wm.reward(f))
             metrics.update({f"task_{k}": v for k, v in task.items()})
             if self.expl is not None:
@@ -130,7 +141,7 @@ class Agent:
         else:
             latent, prev_action = state
             is_first = torch.zeros(batch, device=self.device)
-        with self._autocast():
+        with self.autocast():
             embed = self.wm.encode(self.wm.image(data["rgb"], data["depth"]), data["proprio"])
             latent, _ = self.wm.rssm.obs_step(latent, prev_action, embed, is_first)
             actor = self.expl if mode == "explore" and self.expl is not None else self.task

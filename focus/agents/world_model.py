@@ -16,6 +16,15 @@ from focus.nets.rssm import RSSM, State
 
 
 @dataclass
+class Reconstruction:
+    """What a world model's decoder says about its features, in the model's image space."""
+
+    image: torch.Tensor  # (..., 4, H, W) RGB-D in [-0.5, 0.5]; FOCUS: mask-weighted slots
+    masks: torch.Tensor | None  # FOCUS: (..., slots, H, W) softmax over slots, else None
+    slots: torch.Tensor | None  # FOCUS: (..., slots, 4, H, W) each slot's RGB-D, else None
+
+
+@dataclass
 class WorldModelOutput:
     loss: torch.Tensor
     post: State  # (B, T, ...)
@@ -74,15 +83,48 @@ class WorldModel(nn.Module):
     def reward(self, feature: torch.Tensor) -> torch.Tensor:
         return self.reward_head(feature).squeeze(-1)
 
+    def observe(self, batch: dict[str, torch.Tensor]) -> tuple[State, State, torch.Tensor]:
+        """Posterior and prior states (B, T, ...) of a batch (keys as in `loss`) and its
+        embedding."""
+        image = self.image(batch["rgb"], batch["depth"])
+        embed = self.encode(image, batch["proprio"])
+        start = self.rssm.initial(embed.shape[0], embed.device)
+        post, prior = self.rssm.observe(embed, batch["action"], batch["is_first"], start)
+        return post, prior, embed
+
+    def open_loop(self, batch: dict[str, torch.Tensor], context: int) -> State:
+        """States (B, T, ...) that see the first `context` observations (posterior), then
+        only the recorded actions (the prior's mode): the model's prediction of the rest."""
+        post, _, _ = self.observe({k: v[:, :context] for k, v in batch.items()})
+        state = post.map(lambda x: x[:, -1])
+        states = [post]
+        for t in range(context, batch["action"].shape[1]):
+            state = self.rssm.img_step(state, batch["action"][:, t], sample=False)
+            states.append(state.map(lambda x: x[:, None]))
+        return State(
+            torch.cat([s.deter for s in states], 1),
+            torch.cat([s.stoch for s in states], 1),
+            torch.cat([s.logits for s in states], 1),
+        )
+
+    def reconstruct(self, feature: torch.Tensor) -> Reconstruction:
+        """The decoded image of features (..., F): Dreamer's image decoder, or FOCUS's slots
+        combined by their masks."""
+        if self.image_decoder is not None:
+            return Reconstruction(self.image_decoder(feature), None, None)
+        assert self.objects is not None
+        slots, logits = self.objects.decode(self.objects.latents(feature))
+        masks = torch.softmax(logits.float(), dim=-3)
+        image = (masks[..., None, :, :] * slots.float()).sum(-4)
+        return Reconstruction(image, masks, slots)
+
     def loss(self, batch: dict[str, torch.Tensor]) -> WorldModelOutput:
         """batch: rgb (B,T,H,W,3) uint8, depth (B,T,H,W,1), segmentation (B,T,H,W), proprio
         (B,T,P), action (B,T,A) = the action that led to each observation, reward (B,T),
         is_first (B,T)."""
         cfg = self.cfg.loss
         image = self.image(batch["rgb"], batch["depth"])
-        embed = self.encode(image, batch["proprio"])
-        start = self.rssm.initial(embed.shape[0], embed.device)
-        post, prior = self.rssm.observe(embed, batch["action"], batch["is_first"], start)
+        post, prior, embed = self.observe(batch)
         feature = post.feature()
         kl = kl_loss(post, prior, cfg.kl_rep, cfg.kl_dyn, cfg.free_nats)
         proprio = unit_gaussian_nll(self.proprio_head(feature), batch["proprio"], 1).mean()

@@ -116,5 +116,5 @@ def curves(table: pd.DataFrame, keys: list[str], value: str) -> pd.DataFrame:
 def recon_errors(results: Path) -> pd.DataFrame:
     paths = sorted(Path(results).glob("recon/*/recon_error.csv"))
     if not paths:
-        return pd.DataFrame(columns=["env", "model", "object", "mse"])
+        return pd.DataFrame(columns=["env", "model", "split", "object", "metric", "value"])
     return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)

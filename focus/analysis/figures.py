@@ -73,8 +73,8 @@ def curve_panels(
     return _save(fig, stem)
 
 
-def copy_reconstruction(source_png: Path, stem: Path) -> list[Path]:
-    """The reconstruction rows written by `focus recon`, as PNG and PDF."""
+def copy_png(source_png: Path, stem: Path) -> list[Path]:
+    """A picture written by a stage (`focus recon`, `focus probe`), as PNG and PDF."""
     stem.parent.mkdir(parents=True, exist_ok=True)
     png = stem.with_suffix(".png")
     shutil.copyfile(source_png, png)

@@ -34,6 +34,7 @@ def render(
     table1: pd.DataFrame,
     table2: pd.DataFrame,
     recon: pd.DataFrame,
+    probe_lines: list[str],
     figures: list[Path],
     out_dir: Path,
 ) -> str:
@@ -73,16 +74,36 @@ def render(
         label = published.AGENT_LABELS[row.agent]
         ours = _ours(pd.Series(row._asdict()))
         lines.append(f"| {env} | {label} | {row.metric} | {_paper(row.paper)} | {ours} |")
-    lines += ["", "## Reconstructions: per-object masked error (MSE, inputs in [-0.5, 0.5])", ""]
+    lines += [
+        "",
+        "## World-model probe: do FOCUS's masks follow moving objects?",
+        "",
+        "Not in the paper: FOCUS and Dreamer world models trained on identical batches of "
+        "scripted interaction episodes (objects pushed, lifted, reached for), scored on "
+        "held-out episodes against baselines that ignore motion.",
+        "",
+        *probe_lines,
+        "",
+        "## Reconstructions: per-object masked error on scripted interactions",
+        "",
+    ]
     if recon.empty:
         lines.append("No reconstruction runs in this profile.")
     else:
-        wide = recon.pivot_table(index=["env", "object"], columns="model", values="mse")
-        lines += ["| env | object | FOCUS | Dreamer |", "|---|---|---|---|"]
-        for (env, obj), row in wide.iterrows():
+        rgb = recon[recon["metric"] == "rgb_mse"]
+        wide = rgb.pivot_table(index=["env", "object", "split"], columns="model", values="value")
+        lines += [
+            "Exploration runs' posterior reconstructions of the probe's held-out episodes "
+            "(RGB MSE over the object's pixels, images in [-0.5, 0.5]); `moved` = frames where "
+            "the object has moved; the mean training image is the no-model baseline.",
+            "",
+            "| env | object | frames | FOCUS | Dreamer | mean image |",
+            "|---|---|---|---|---|---|",
+        ]
+        for (env, obj, split), row in wide.iterrows():
             lines.append(
-                f"| {env} | {obj} | {row.get('focus', math.nan):.4f} | "
-                f"{row.get('dreamer', math.nan):.4f} |"
+                f"| {env} | {obj} | {split} | {row.get('focus', math.nan):.4f} | "
+                f"{row.get('dreamer', math.nan):.4f} | {row.get('mean_image', math.nan):.4f} |"
             )
         lines += [
             "",

@@ -17,6 +17,7 @@ class Scope:
     seeds: tuple[int, ...]
     dense_envs: tuple[str, ...]
     dense_agents: tuple[str, ...]
+    probe_envs: tuple[str, ...]
     recon_envs: tuple[str, ...]
     env_notes: dict[str, str]  # why an env is not in the profile
 
@@ -35,6 +36,7 @@ def load_scope(path: Path) -> Scope:
         seeds=tuple(data["seeds"]),
         dense_envs=tuple(data["dense"]["envs"]),
         dense_agents=tuple(data["dense"]["agents"]),
+        probe_envs=tuple(data["probe"]["envs"]),
         recon_envs=tuple(data["recon"]["envs"]),
         env_notes=dict(data.get("env_notes") or {}),
     )

@@ -6,11 +6,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from focus.analysis import aggregate, figures, report, tables
+from focus.analysis import aggregate, figures, probe, report, tables
 from focus.analysis.scope import Scope
 
 TABLE1_STEM = Path("tables") / "table1_sparse_found"
 TABLE2_STEM = Path("tables") / "table2_exploration"
+PROBE_STEM = Path("tables") / "probe"
 EXPLORATION_CURVE_METRICS = ("contact", "pos_disp", "ang_disp")
 DENSE_TASK_NAMES = {"rs_lift": "Lift Cube", "rs_stack": "Stack Cube", "ms_faucet": "Turn Faucet"}
 
@@ -45,6 +46,15 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
     )
     curves.to_csv(data / "curves_exploration.csv", index=False)
     aggregate.recon_errors(results).to_csv(data / "recon_errors.csv", index=False)
+    probe_metrics, probe_runs = probe.probe_metrics(results), probe.probe_runs(results)
+    probe_metrics.to_csv(data / "probe_metrics.csv", index=False)
+    probe_runs.to_csv(data / "probe_runs.csv", index=False)
+    probe_table = probe.probe_table(probe_metrics)
+    (out / PROBE_STEM).parent.mkdir(parents=True, exist_ok=True)
+    probe_table.to_csv(out / PROBE_STEM.with_suffix(".csv"), index=False)
+    (out / PROBE_STEM.with_suffix(".md")).write_text(
+        "\n".join(probe.markdown(probe_table, probe_runs)) + "\n"
+    )
     t1 = tables.table1(found, scope)
     tables.write_table(
         t1,
@@ -105,7 +115,12 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
     for env in scope.recon_envs:
         source = Path(results) / "recon" / env / "recon.png"
         if source.exists():
-            made += figures.copy_reconstruction(source, folder / f"reconstructions_{env}")
+            made += figures.copy_png(source, folder / f"reconstructions_{env}")
+    for env in scope.probe_envs:
+        for name in ("curves", "grid"):
+            source = Path(results) / "probe" / env / f"{name}.png"
+            if source.exists():
+                made += figures.copy_png(source, folder / f"probe_{name}_{env}")
     return made
 
 
@@ -117,6 +132,9 @@ def run_report(results: Path, scope: Scope, out: Path) -> Path:
         pd.read_csv(out / TABLE1_STEM.with_suffix(".csv")),
         pd.read_csv(out / TABLE2_STEM.with_suffix(".csv")),
         _read(out / "data" / "recon_errors.csv"),
+        probe.markdown(
+            _read(out / PROBE_STEM.with_suffix(".csv")), _read(out / "data" / "probe_runs.csv")
+        ),
         figures_made,
         out,
     )

@@ -204,6 +204,23 @@ class Replay:
                 column.read_into(out[key][row], start, self._fd(column.path))
         return out
 
+    def read_all(self) -> dict[str, np.ndarray]:
+        """Every stored episode, in order, as (episodes, length, ...) arrays; the episodes
+        must all have the same length."""
+        lengths = {length for _, length in self._episodes}
+        if len(lengths) != 1:
+            raise ValueError(f"{self.directory}: needs episodes of one length, has {lengths}")
+        length = lengths.pop()
+        first = self._columns[self._episodes[0][0]]
+        out = {
+            key: np.empty((len(self._episodes), length, *column.row_shape), column.dtype)
+            for key, column in first.items()
+        }
+        for row, (name, _) in enumerate(self._episodes):
+            for key, column in self._columns[name].items():
+                column.read_into(out[key][row], 0, self._fd(column.path))
+        return out
+
     def close(self) -> None:
         for fd in self._fds.values():
             os.close(fd)

@@ -1,7 +1,8 @@
 """Scripted end-effector policies that read the env's `info` (object and gripper positions).
 
-They drive the real simulators in the tests and the env data check: a grasp-and-lift, a push
-into a placement area, and a still robot. Actions are proportional moves toward waypoints.
+They drive the real simulators in the tests, the env data check and the probe's interaction
+data: a reach, a grasp-and-lift, a push into a placement area, and a still robot. Actions
+are proportional moves toward waypoints.
 """
 
 from __future__ import annotations
@@ -34,6 +35,26 @@ class _Waypoints:
         if np.linalg.norm(target - gripper) < self.tolerance:
             self._phase = then
         return _toward(target, gripper, self.gain, grip)
+
+
+class Reach(_Waypoints):
+    """Hover over the object, touch its top with the open gripper, then rise again."""
+
+    def __init__(self, gain: float = 10.0, hover: float = 0.08, tolerance: float = 0.012) -> None:
+        self.gain, self.hover, self.tolerance = gain, hover, tolerance
+        self.reset()
+
+    def reset(self) -> None:
+        self._phase = "hover"
+
+    def __call__(self, info: Mapping[str, Any]) -> np.ndarray:
+        obj = np.asarray(info["object_pos"][0], dtype=np.float64)
+        grip = np.asarray(info["gripper_pos"], dtype=np.float64)
+        if self._phase == "hover":
+            return self._reach(obj + _up(self.hover), grip, OPEN, then="touch")
+        if self._phase == "touch":
+            return self._reach(obj + _up(0.02), grip, OPEN, then="rise")
+        return _toward(obj + _up(2 * self.hover), grip, self.gain, OPEN)
 
 
 class GraspLift(_Waypoints):

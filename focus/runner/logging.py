@@ -63,10 +63,18 @@ class Scalars:
 
 
 class Progress:
-    """A one-line bar (frames, frames/s, ETA, last return) on a TTY; log lines otherwise."""
+    """A one-line bar (frames or another unit, rate, ETA, last return) on a TTY; log lines
+    otherwise."""
 
-    def __init__(self, label: str, total: int, start: int, stream: TextIO = sys.stderr) -> None:
-        self.label, self.total, self.start = label, total, start
+    def __init__(
+        self,
+        label: str,
+        total: int,
+        start: int,
+        stream: TextIO = sys.stderr,
+        unit: str = "frames",
+    ) -> None:
+        self.label, self.total, self.start, self.unit = label, total, start, unit
         self.stream = stream
         self.tty = stream.isatty()
         self.began = time.monotonic()
@@ -75,11 +83,11 @@ class Progress:
         elapsed = max(time.monotonic() - self.began, 1e-9)
         rate = (frames - self.start) / elapsed
         eta = (self.total - frames) / rate if rate > 0 else math.inf
-        ret = "-" if last_return is None else f"{last_return:.2f}"
+        ret = "" if last_return is None else f" return {last_return:.2f}"
         eta_text = "?" if math.isinf(eta) else time.strftime("%H:%M:%S", time.gmtime(eta))
         text = (
-            f"{self.label} {frames}/{self.total} frames "
-            f"({100 * frames / self.total:.0f}%) {rate:.1f} frames/s ETA {eta_text} return {ret}"
+            f"{self.label} {frames}/{self.total} {self.unit} ({100 * frames / self.total:.0f}%) "
+            f"{rate:.1f} {self.unit}/s ETA {eta_text}{ret}"
         )
         if self.tty:
             self.stream.write("\r" + text + "\x1b[K")

@@ -17,19 +17,19 @@ rule scope:
 
 
 rule recon:
-    """Reconstructions of a random-action trajectory by the FOCUS and Dreamer exploration
-    runs (first seed), with per-object masked errors."""
+    """Reconstructions of the probe's held-out interaction episodes by the FOCUS and Dreamer
+    exploration runs (first seed), with per-object masked errors on moved frames."""
     input:
         focus=run_dir("explore", "{env}", "focus", f"seed{SEEDS[0]}", "summary.json"),
         dreamer=run_dir("explore", "{env}", "dreamer", f"seed{SEEDS[0]}", "summary.json"),
-        code=TRAIN_CODE,
+        data=rules.probe_data.output[0],
+        code=TRAIN_CODE + PROBE_CODE,
     output:
         errors=f"{RESULTS}/recon/{{env}}/recon_error.csv",
         image=f"{RESULTS}/recon/{{env}}/recon.png",
     params:
         focus_run=lambda wildcards, input: input.focus.rsplit("/", 1)[0],
         dreamer_run=lambda wildcards, input: input.dreamer.rsplit("/", 1)[0],
-        steps=config["recon"]["steps"],
     log:
         f"{RESULTS}/logs/recon/{{env}}.log",
     threads: LIGHT["threads"]
@@ -39,7 +39,7 @@ rule recon:
     shell:
         "OMP_NUM_THREADS={threads} focus recon --env {wildcards.env} "
         "--focus-run {params.focus_run} --dreamer-run {params.dreamer_run} "
-        "--steps {params.steps} --out $(dirname {output.errors}) > {log} 2>&1"
+        "--data $(dirname {input.data}) --out $(dirname {output.errors}) > {log} 2>&1"
 
 
 rule aggregate:
@@ -48,6 +48,7 @@ rule aggregate:
         scope=rules.scope.output[0],
         runs=explore_targets() + adapt_targets() + dense_targets(),
         recon=recon_targets(),
+        probe=probe_targets(),
         code=ANALYSIS_CODE,
     output:
         data=multiext(
@@ -59,7 +60,10 @@ rule aggregate:
             "curves_adapt.csv",
             "curves_exploration.csv",
             "recon_errors.csv",
+            "probe_metrics.csv",
+            "probe_runs.csv",
         ),
+        probe=multiext(f"{REPORTS}/tables/probe", ".csv", ".md"),
         table1=report(
             multiext(f"{REPORTS}/tables/table1_sparse_found", ".csv", ".md", ".tex"),
             caption="../report/table1.rst",

@@ -8,6 +8,7 @@ REPORTS = config["reports"]
 PROFILE = config["profile"]
 RUN_CONFIG = f"config/runs/{PROFILE}.yaml"
 AGENT_PRESET = yaml.safe_load(open(RUN_CONFIG))["agent_preset"]
+PROBE_PRESET = yaml.safe_load(open(RUN_CONFIG))["probe"]["preset"]
 ENV_TASKS = {
     name: list(block["tasks"])
     for name, block in yaml.safe_load(open("config/envs.yaml"))["envs"].items()
@@ -25,6 +26,19 @@ TRAIN_CODE = sorted(
     + glob.glob("focus/runner/*.py")
 )
 ANALYSIS_CODE = sorted(glob.glob("focus/analysis/*.py"))
+PROBE_DATA_CODE = [
+    "focus/probe/__init__.py",
+    "focus/probe/dataset.py",
+    "focus/data/replay.py",
+    "focus/runner/config.py",
+]
+PROBE_CODE = sorted(glob.glob("focus/probe/*.py"))
+PROBE_AGENT_CONFIGS = [
+    "config/agents/base.yaml",
+    "config/agents/focus.yaml",
+    "config/agents/dreamer.yaml",
+    f"config/agents/{PROBE_PRESET}.yaml",
+]
 
 
 def agent_configs(wildcards):
@@ -66,6 +80,10 @@ def dense_targets():
         agent=config["dense"]["agents"],
         seed=SEEDS,
     )
+
+
+def probe_targets():
+    return expand(f"{RESULTS}/probe/{{env}}/probe.json", env=config["probe"]["envs"])
 
 
 def recon_targets():

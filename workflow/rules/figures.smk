@@ -7,6 +7,11 @@ rule figures:
         scope=rules.scope.output[0],
         data=rules.aggregate.output.data,
         recon=expand(f"{RESULTS}/recon/{{env}}/recon.png", env=config["recon"]["envs"]),
+        probe=expand(
+            f"{RESULTS}/probe/{{env}}/{{name}}.png",
+            env=config["probe"]["envs"],
+            name=["curves", "grid"],
+        ),
         code=ANALYSIS_CODE,
     output:
         curves=report(
@@ -22,6 +27,16 @@ rule figures:
             ),
             caption="../report/reconstructions.rst",
             category="Figures",
+        ),
+        probe=report(
+            expand(
+                f"{REPORTS}/figures/probe_{{name}}_{{env}}.{{ext}}",
+                env=config["probe"]["envs"],
+                name=["curves", "grid"],
+                ext=["png", "pdf"],
+            ),
+            caption="../report/probe.rst",
+            category="Probe",
         ),
     params:
         results=lambda wildcards, input: os.path.dirname(input.scope),

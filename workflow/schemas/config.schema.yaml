@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline profile (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [profile, scale, envs, agents, seeds, dense, recon, env_notes, results, container, reports, resources]
+required: [profile, scale, envs, agents, seeds, dense, probe, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   agent: {type: string, enum: [focus, dreamer, p2e, apt]}
@@ -28,13 +28,18 @@ properties:
     properties:
       envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
       agents: {type: array, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
+  probe:
+    type: object
+    additionalProperties: false
+    required: [envs]
+    properties:
+      envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
   recon:
     type: object
     additionalProperties: false
-    required: [envs, steps]
+    required: [envs]
     properties:
       envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
-      steps: {type: integer, minimum: 2}
   env_notes:
     type: object
     additionalProperties: {type: string}

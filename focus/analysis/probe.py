@@ -1,0 +1,133 @@
+"""The world-model probe in the report: one row per (env, object) at the last evaluation,
+from the tidy `results/probe/<env>/metrics.csv` files (no torch needed here).
+
+The claim checked (issue 10): FOCUS's masks follow moving objects when, on moved frames, the
+posterior mask IoU is at least `IOU_TARGET` and at least `IOU_MARGIN` above the static
+per-pixel prior; FOCUS captures objects better than Dreamer when its masked RGB error on
+moved frames is below Dreamer's.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+IOU_TARGET = 0.6
+IOU_MARGIN = 0.15
+METRIC_COLUMNS = ["env", "updates", "model", "mode", "split", "object", "metric", "value", "frames"]
+
+# (column, model, mode, split, metric): the probe table's cells.
+CELLS = [
+    ("iou_moved", "focus", "posterior", "moved", "iou"),
+    ("iou_moved_open_loop", "focus", "open_loop", "moved", "iou"),
+    ("prior_iou_moved", "static_prior", "none", "moved", "iou"),
+    ("iou_all", "focus", "posterior", "all", "iou"),
+    ("prior_iou_all", "static_prior", "none", "all", "iou"),
+    ("rgb_moved_focus", "focus", "posterior", "moved", "rgb_mse"),
+    ("rgb_moved_focus_slot", "focus_slot", "posterior", "moved", "rgb_mse"),
+    ("rgb_moved_dreamer", "dreamer", "posterior", "moved", "rgb_mse"),
+    ("rgb_moved_mean_image", "mean_image", "none", "moved", "rgb_mse"),
+    ("depth_moved_focus", "focus", "posterior", "moved", "depth_mse"),
+    ("depth_moved_dreamer", "dreamer", "posterior", "moved", "depth_mse"),
+    ("depth_moved_mean_image", "mean_image", "none", "moved", "depth_mse"),
+    ("rgb_all_focus", "focus", "posterior", "all", "rgb_mse"),
+    ("rgb_all_dreamer", "dreamer", "posterior", "all", "rgb_mse"),
+    ("rgb_moved_focus_open_loop", "focus", "open_loop", "moved", "rgb_mse"),
+    ("rgb_moved_dreamer_open_loop", "dreamer", "open_loop", "moved", "rgb_mse"),
+]
+
+
+def probe_metrics(results: Path) -> pd.DataFrame:
+    paths = sorted(Path(results).glob("probe/*/metrics.csv"))
+    if not paths:
+        return pd.DataFrame(columns=METRIC_COLUMNS)
+    return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+
+
+def probe_runs(results: Path) -> pd.DataFrame:
+    """One row per finished probe: env, preset, updates, seconds per update per model."""
+    rows = []
+    for path in sorted(Path(results).glob("probe/*/probe.json")):
+        summary = json.loads(path.read_text())
+        rows.append(
+            {
+                "env": summary["env"],
+                "preset": summary["probe"]["preset"],
+                "updates": summary["updates"],
+                **{f"s_per_update_{m}": s for m, s in summary["seconds_per_update"].items()},
+            }
+        )
+    columns = ["env", "preset", "updates", "s_per_update_focus", "s_per_update_dreamer"]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def probe_table(metrics: pd.DataFrame) -> pd.DataFrame:
+    """One row per (env, object): the CELLS at each env's last evaluation, and the verdicts."""
+    if metrics.empty:
+        return pd.DataFrame(columns=["env", "object", "updates", *[c[0] for c in CELLS]])
+    rows = []
+    for (env, obj), part in metrics.groupby(["env", "object"], sort=False):
+        last = int(part["updates"].max())
+        row = {"env": env, "object": obj, "updates": last}
+        moved = part[(part["split"] == "moved") & (part["model"] == "static_prior")]
+        row["moved_frames"] = int(moved["frames"].iloc[0]) if not moved.empty else 0
+        for column, model, mode, split, metric in CELLS:
+            cell = part[
+                (part["updates"] == (0 if mode == "none" else last))
+                & (part["model"] == model)
+                & (part["mode"] == mode)
+                & (part["split"] == split)
+                & (part["metric"] == metric)
+            ]
+            row[column] = float(cell["value"].iloc[0]) if not cell.empty else float("nan")
+        row["masks_follow"] = bool(
+            row["iou_moved"] >= IOU_TARGET
+            and row["iou_moved"] >= row["prior_iou_moved"] + IOU_MARGIN
+        )
+        row["focus_beats_dreamer_rgb"] = bool(row["rgb_moved_focus"] < row["rgb_moved_dreamer"])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _f(value: float, digits: int = 3) -> str:
+    return "—" if pd.isna(value) else f"{value:.{digits}f}"
+
+
+def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
+    """The probe's lines for REPORT.md and `tables/probe.md`."""
+    if table.empty:
+        return ["No probe runs in this profile."]
+    lines = []
+    for run in runs.itertuples():
+        lines.append(
+            f"- {run.env}: preset `{run.preset}`, {run.updates} updates "
+            f"(FOCUS {run.s_per_update_focus:.3f} s, Dreamer {run.s_per_update_dreamer:.3f} s "
+            "per update)"
+        )
+    lines += [
+        "",
+        "Moved frames: the object is at least 2 cm or 0.2 rad from its pose at the episode's "
+        "start (held-out episodes, frames after the open-loop context). IoU is pooled over "
+        "frames; MSE is over the object's true pixels, images in [-0.5, 0.5].",
+        "",
+        "| env | object | moved frames | IoU moved: FOCUS (open-loop) / prior | IoU all: FOCUS / "
+        "prior | RGB MSE moved: FOCUS / own slot / Dreamer / mean image | depth MSE moved: "
+        "FOCUS / Dreamer / mean image | RGB MSE moved, open-loop: FOCUS / Dreamer | masks "
+        f"follow (IoU ≥ {IOU_TARGET} and ≥ prior + {IOU_MARGIN}) | FOCUS < Dreamer (RGB moved) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.env} | {r.object} | {r.moved_frames} | {_f(r.iou_moved)} "
+            f"({_f(r.iou_moved_open_loop)}) / {_f(r.prior_iou_moved)} | {_f(r.iou_all)} / "
+            f"{_f(r.prior_iou_all)} | {_f(r.rgb_moved_focus, 4)} / "
+            f"{_f(r.rgb_moved_focus_slot, 4)} / {_f(r.rgb_moved_dreamer, 4)} / "
+            f"{_f(r.rgb_moved_mean_image, 4)} | {_f(r.depth_moved_focus, 4)} / "
+            f"{_f(r.depth_moved_dreamer, 4)} / {_f(r.depth_moved_mean_image, 4)} | "
+            f"{_f(r.rgb_moved_focus_open_loop, 4)} / {_f(r.rgb_moved_dreamer_open_loop, 4)} | "
+            f"{'yes' if r.masks_follow else 'no'} | "
+            f"{'yes' if r.focus_beats_dreamer_rgb else 'no'} |"
+        )
+    return lines

@@ -1,0 +1,1 @@
+"""The world-model probe: interaction data, identical-batch training, metrics, pictures."""

@@ -1,0 +1,75 @@
+"""The probe's metrics and baselines, on numpy arrays (no torch, no simulator).
+
+Shapes: E episodes of T frames, S = N + 1 slots (objects 0..N-1, background N), H x W pixels.
+Images are in the world model's space: (..., 4, H, W) RGB-D in [-0.5, 0.5]. `select` (E, T)
+picks the frames scored. IoU is pooled: intersections and unions summed over the selected
+frames, so frames where an object is hidden weigh nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CHANNELS = {"rgb": slice(0, 3), "depth": slice(3, 4)}
+_LOG_FLOOR = 1e-8
+
+
+def moved_frames(disp: np.ndarray, rot: np.ndarray, distance: float, angle: float) -> np.ndarray:
+    """Frames where an object is at least `distance` metres or `angle` radians from its pose
+    at the episode's start; disp and rot (..., T) per object."""
+    return (disp >= distance) | (rot >= angle)
+
+
+def iou(labels: np.ndarray, truth: np.ndarray, obj: int, select: np.ndarray) -> float:
+    """Pooled IoU of predicted `labels` (E, T, H, W) with `truth` for object `obj`."""
+    pred, true = labels[select] == obj, truth[select] == obj
+    union = np.logical_or(pred, true).sum()
+    return float(np.logical_and(pred, true).sum() / union) if union else float("nan")
+
+
+def cross_entropy(probs: np.ndarray, truth: np.ndarray, obj: int, select: np.ndarray) -> float:
+    """Mean of -log p(obj) over the selected pixels whose true label is `obj`; probs
+    (E, T, S, H, W) (or broadcastable to it) sum to one over S."""
+    chosen = np.broadcast_to(probs, (*truth.shape[:2], *probs.shape[-3:]))[select]
+    pixels = truth[select] == obj
+    if not pixels.any():
+        return float("nan")
+    return float(-np.log(np.maximum(chosen[:, obj][pixels], _LOG_FLOOR)).mean())
+
+
+def masked_mse(
+    image: np.ndarray,
+    target: np.ndarray,
+    truth: np.ndarray,
+    obj: int,
+    select: np.ndarray,
+    channels: str,
+) -> float:
+    """Squared error over the selected pixels whose true label is `obj`, averaged over them
+    and over the channels `rgb` or `depth`; image broadcastable to target (E, T, 4, H, W)."""
+    part = CHANNELS[channels]
+    image = np.broadcast_to(image, target.shape)[select][:, part]
+    squared = ((image - target[select][:, part]) ** 2).mean(1)  # (frames, H, W)
+    pixels = truth[select] == obj
+    return float(squared[pixels].mean()) if pixels.any() else float("nan")
+
+
+def static_prior(segmentation: np.ndarray, slots: int, smoothing: float = 1.0) -> np.ndarray:
+    """Per-pixel label frequencies of training frames (..., H, W), each count plus
+    `smoothing`: (S, H, W) probabilities. Its argmax is the most frequent label per pixel."""
+    flat = segmentation.reshape(-1, *segmentation.shape[-2:])
+    counts = np.stack([(flat == s).sum(0) for s in range(slots)]).astype(np.float64)
+    counts += smoothing
+    return counts / counts.sum(0, keepdims=True)
+
+
+def all_background(shape: tuple[int, int], slots: int) -> np.ndarray:
+    """(S, H, W) probabilities that put every pixel on the background slot."""
+    probs = np.zeros((slots, *shape))
+    probs[-1] = 1.0
+    return probs
+
+
+def mean_image(images: np.ndarray) -> np.ndarray:
+    """The mean of training images (..., 4, H, W): (4, H, W)."""
+    return images.reshape(-1, *images.shape[-3:]).mean(0)

@@ -1,0 +1,158 @@
+"""The world-model probe: its metrics and baselines on hand-computed arrays, the interaction
+recorder in the real simulator, and identical batches for FOCUS and Dreamer."""
+
+import csv
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from focus.analysis import probe as analysis
+from focus.probe import metrics as pm
+from focus.runner.config import load_run_config
+
+
+def test_moved_frames_by_distance_or_angle():
+    disp = np.array([[0.0, 0.019, 0.02, 0.5]])
+    rot = np.array([[0.0, 0.25, 0.0, 0.0]])
+    assert pm.moved_frames(disp, rot, 0.02, 0.2).tolist() == [[False, True, True, True]]
+
+
+def test_pooled_iou_sums_intersections_and_unions_over_selected_frames():
+    truth = np.array([[[[0, 0], [1, 1]], [[1, 1], [1, 1]], [[0, 1], [1, 1]]]])  # (1, 3, 2, 2)
+    labels = np.array([[[[0, 1], [1, 1]], [[0, 1], [1, 1]], [[1, 1], [1, 1]]]])
+    every = np.ones((1, 3), bool)
+    # object 0: frame 0 I=1 U=2, frame 1 I=0 U=1, frame 2 I=0 U=1 -> 1/4
+    assert pm.iou(labels, truth, 0, every) == pytest.approx(1 / 4)
+    first = np.array([[True, False, False]])
+    assert pm.iou(labels, truth, 0, first) == pytest.approx(1 / 2)
+    assert np.isnan(pm.iou(labels, truth, 2, every))  # absent everywhere: no union
+
+
+def test_cross_entropy_and_masked_mse_score_only_the_objects_true_pixels():
+    truth = np.array([[[[0, 1]]]])  # (1, 1, 1, 2): pixel 0 is object 0, pixel 1 background
+    probs = np.array([[[[[0.25, 0.9]], [[0.75, 0.1]]]]])  # (1, 1, 2 slots, 1, 2)
+    every = np.ones((1, 1), bool)
+    assert pm.cross_entropy(probs, truth, 0, every) == pytest.approx(-np.log(0.25))
+    assert pm.cross_entropy(probs, truth, 1, every) == pytest.approx(-np.log(0.1))
+    target = np.zeros((1, 1, 4, 1, 2))
+    image = np.zeros((1, 1, 4, 1, 2))
+    image[0, 0, :3, 0, 0] = [0.3, 0.0, 0.0]  # RGB error on object 0's pixel
+    image[0, 0, 3, 0, 0] = 0.2
+    image[0, 0, :, 0, 1] = 0.5  # error on the background pixel only
+    assert pm.masked_mse(image, target, truth, 0, every, "rgb") == pytest.approx(0.09 / 3)
+    assert pm.masked_mse(image, target, truth, 0, every, "depth") == pytest.approx(0.04)
+    assert pm.masked_mse(image, target, truth, 1, every, "rgb") == pytest.approx(0.25)
+
+
+def test_static_prior_mean_image_and_all_background():
+    seg = np.array([[[0, 1]], [[0, 0]], [[1, 1]]])  # 3 frames of 1 x 2 pixels, 2 slots
+    prior = pm.static_prior(seg, 2, smoothing=1.0)
+    # pixel 0: label 0 twice, 1 once -> (2+1)/(3+2), (1+1)/(3+2); pixel 1: 1 of 3 zeros
+    assert prior[:, 0, 0] == pytest.approx([3 / 5, 2 / 5])
+    assert prior[:, 0, 1] == pytest.approx([2 / 5, 3 / 5])
+    assert prior.argmax(0).tolist() == [[0, 1]]
+    images = np.arange(2 * 4 * 1 * 2, dtype=float).reshape(2, 4, 1, 2)
+    assert pm.mean_image(images)[0].tolist() == [[4.0, 5.0]]
+    assert pm.all_background((1, 2), 3)[:, 0, 0].tolist() == [0.0, 0.0, 1.0]
+
+
+def test_frame_splits_skip_the_context_and_pick_each_objects_moved_frames():
+    from focus.probe.train import frame_splits
+
+    probe = dataclasses.replace(load_run_config("ci").probe, context=2)
+    episodes = {
+        "rgb": np.zeros((1, 5, 2, 2, 3)),
+        "disp_0": np.array([[0.0, 0.05, 0.0, 0.03, 0.0]]),
+        "rot_0": np.array([[0.0, 0.0, 0.0, 0.0, 0.3]]),
+        "disp_1": np.zeros((1, 5)),
+        "rot_1": np.zeros((1, 5)),
+    }
+    splits = frame_splits(episodes, 2, probe)
+    assert splits["all"][0].tolist() == [[False, False, True, True, True]]
+    assert splits["moved"][0].tolist() == [[False, False, False, True, True]]
+    assert not splits["moved"][1].any()
+
+
+def test_probe_table_verdicts_on_synthetic_metrics():
+    rows = []
+    for env, obj, focus_iou, prior_iou in (("e", "a", 0.7, 0.5), ("e", "b", 0.7, 0.6)):
+        rows += [
+            [env, 0, "static_prior", "none", "moved", obj, "iou", prior_iou, 10],
+            [env, 5, "focus", "posterior", "moved", obj, "iou", focus_iou, 10],
+            [env, 5, "focus", "posterior", "moved", obj, "rgb_mse", 0.01, 10],
+            [env, 5, "dreamer", "posterior", "moved", obj, "rgb_mse", 0.02, 10],
+        ]
+    import pandas as pd
+
+    table = analysis.probe_table(pd.DataFrame(rows, columns=analysis.METRIC_COLUMNS))
+    assert table["masks_follow"].tolist() == [True, False]  # b: only 0.1 above its prior
+    assert table["focus_beats_dreamer_rgb"].tolist() == [True, True]
+    assert table["moved_frames"].tolist() == [10, 10]
+
+
+@pytest.fixture(scope="module")
+def stack_data(tmp_path_factory):
+    """rs_stack: a lift and a push of each cube (episodes interleave the two objects)."""
+    from focus.probe.dataset import record_dataset
+
+    probe = dataclasses.replace(
+        load_run_config("ci").probe, train_episodes=4, heldout_episodes=1, episode_steps=40
+    )
+    out = tmp_path_factory.mktemp("probe") / "data"
+    return out, probe, record_dataset("rs_stack", probe, out, 0, {})
+
+
+@pytest.mark.slow
+def test_scripted_episodes_move_each_object(stack_data):
+    _, probe, manifest = stack_data
+    train = manifest["episodes"]["train"]
+    assert [(e["kind"], e["target"]) for e in train] == [
+        ("lift", 0),
+        ("lift", 1),
+        ("push_far", 0),
+        ("push_far", 1),
+    ]
+    for episode in train:
+        assert episode["max_disp"][episode["target"]] > 2 * probe.moved_distance, episode
+
+
+@pytest.mark.slow
+def test_same_seed_records_the_same_dataset(stack_data, tmp_path):
+    from focus.probe.dataset import load_split, record_dataset
+
+    out, probe, manifest = stack_data
+    again = record_dataset("rs_stack", probe, tmp_path / "again", 0, {})
+    assert again["episodes"] == manifest["episodes"]
+    for split in ("train", "heldout"):
+        first, second = load_split(out / split, 2), load_split(tmp_path / "again" / split, 2)
+        for key in ("rgb", "segmentation", "depth", "action", "disp_0", "rot_1"):
+            np.testing.assert_array_equal(first[key], second[key], err_msg=f"{split} {key}")
+
+
+@pytest.mark.slow
+def test_probe_trains_both_models_on_identical_batches(stack_data, tmp_path):
+    from focus.probe.train import run_probe
+
+    data, probe, _ = stack_data
+    summary = run_probe("rs_stack", data, tmp_path, probe, seed=0, log_every=1)
+    logs = {}
+    for model in ("focus", "dreamer"):
+        with (tmp_path / f"train_{model}.csv").open(newline="") as f:
+            logs[model] = [(int(r["update"]), r["batch"]) for r in csv.DictReader(f)]
+    assert [u for u, _ in logs["focus"]] == list(range(1, probe.updates + 1))
+    assert logs["focus"] == logs["dreamer"]
+    assert len({b for _, b in logs["focus"]}) == probe.updates  # a new batch every update
+    with (tmp_path / "metrics.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    # Baselines once: prior (IoU, CE) + all-background (IoU) + mean image (RGB, depth), on
+    # 2 splits x 2 objects; per evaluation and mode: FOCUS 4 + own slot 2 + Dreamer 2 metrics.
+    evaluations = probe.updates // probe.eval_every
+    assert len(rows) == 2 * 2 * 5 + evaluations * 2 * 2 * 2 * 8
+    values = [float(r["value"]) for r in rows if r["metric"] == "iou"]
+    assert all(0.0 <= v <= 1.0 for v in values if not np.isnan(v))
+    assert summary["updates"] == probe.updates
+    assert json.loads((tmp_path / "probe.json").read_text())["env"] == "rs_stack"
+    for name in ("curves.png", "grid.png"):
+        assert (tmp_path / name).stat().st_size > 10_000

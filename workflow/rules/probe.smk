@@ -1,0 +1,48 @@
+rule probe_data:
+    """The probe's interaction dataset of one env (scripted episodes that move the objects,
+    train and held-out splits), recorded once and reused by the probe and the recon rule."""
+    input:
+        RUN_CONFIG,
+        "config/envs.yaml",
+        ENV_CODE,
+        PROBE_DATA_CODE,
+    output:
+        f"{RESULTS}/probe/{{env}}/data/dataset.json",
+    params:
+        profile=PROFILE,
+    log:
+        f"{RESULTS}/logs/probe/{{env}}_data.log",
+    threads: LIGHT["threads"]
+    resources:
+        mem_mb=LIGHT["mem_mb"],
+        runtime=LIGHT["runtime"],
+    shell:
+        "OMP_NUM_THREADS={threads} focus probe-data --env {wildcards.env} "
+        "--profile {params.profile} --out $(dirname {output}) > {log} 2>&1"
+
+
+rule probe:
+    """FOCUS and Dreamer world models trained on identical batches of the probe data and
+    scored on its held-out episodes (masks, masked RGB-D errors, baselines)."""
+    input:
+        data=rules.probe_data.output[0],
+        run_config=RUN_CONFIG,
+        agents=PROBE_AGENT_CONFIGS,
+        code=TRAIN_CODE + PROBE_CODE,
+    output:
+        summary=f"{RESULTS}/probe/{{env}}/probe.json",
+        metrics=f"{RESULTS}/probe/{{env}}/metrics.csv",
+        curves=f"{RESULTS}/probe/{{env}}/curves.png",
+        grid=f"{RESULTS}/probe/{{env}}/grid.png",
+    params:
+        profile=PROFILE,
+    log:
+        f"{RESULTS}/logs/probe/{{env}}.log",
+    threads: TRAIN["threads"]
+    resources:
+        gpu=TRAIN["gpus"],
+        mem_mb=TRAIN["mem_mb"],
+        runtime=TRAIN["runtime"],
+    shell:
+        "OMP_NUM_THREADS={threads} focus probe --env {wildcards.env} --profile {params.profile} "
+        "--data $(dirname {input.data}) --out $(dirname {output.summary}) > {log} 2>&1"
