@@ -114,6 +114,12 @@ def _probe(args: argparse.Namespace) -> None:
     print(f"probe {args.env}: {summary['updates']} updates ({rates} per update) in {args.out}")
 
 
+def _probe_summary(args: argparse.Namespace) -> None:
+    from focus.analysis.probe import write_summary
+
+    print(f"probe summary: {write_summary(Path(args.results), Path(args.out))}")
+
+
 def _analysis(args: argparse.Namespace) -> None:
     from focus.analysis import stages
     from focus.analysis.scope import load_scope
@@ -187,6 +193,11 @@ def build_parser() -> argparse.ArgumentParser:
         probe_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
         probe_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
         probe_parser.set_defaults(run=run)
+
+    summary = sub.add_parser("probe-summary", help="probe table and pictures of finished probes")
+    summary.add_argument("--results", default="results")
+    summary.add_argument("--out", required=True)
+    summary.set_defaults(run=_probe_summary)
 
     for stage, text in (
         ("aggregate", "run directories -> tidy data and Tables 1 and 2"),

@@ -37,3 +37,21 @@ def test_overrides_apply_and_unknown_keys_fail():
         load_env_config("rs_lift", {"episode_stpes": 10})
     with pytest.raises(ConfigError, match="episode_steps"):
         load_env_config("rs_lift", {"episode_steps": -1})
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"preset": "huge"}, "probe.preset must be one of paper, medium, small"),
+        ({"context": 16}, "probe.context must lie in 1..episode_steps-1"),
+        ({"updates": 0}, "probe.updates must be positive"),
+        ({"eval_every": 7}, "probe.eval_every must not exceed updates"),
+        ({"action_noise": -0.1}, r"probe.action_noise must lie in \[0, 1\]"),
+        ({"moved_angle": 0.0}, "probe.moved thresholds must be positive"),
+    ],
+)
+def test_probe_settings_are_range_checked(override, message):
+    from focus.runner.config import load_run_config
+
+    with pytest.raises(ConfigError, match=message):
+        load_run_config("ci", {"probe": override})

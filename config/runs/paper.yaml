@@ -16,6 +16,6 @@ keep_replay: true
 env_overrides: {}
 # World-model probe at the paper's model size (not in the paper: our evidence for its
 # reconstruction claim).
-probe: {preset: paper, train_episodes: 200, heldout_episodes: 20, episode_steps: 125,
+probe: {preset: paper, train_episodes: 210, heldout_episodes: 28, episode_steps: 125,
         action_noise: 0.2, updates: 20000, eval_every: 2000, context: 5,
         moved_distance: 0.02, moved_angle: 0.2}

@@ -1,6 +1,6 @@
 """Agent hyperparameters (SPEC sections 3-6) as typed config, from `config/agents/`.
 
-Resolution order: `base.yaml` <- `<agent>.yaml` <- `<preset>.yaml` (`paper` or `small`) <-
+Resolution order: `base.yaml` <- `<agent>.yaml` <- `<preset>.yaml` (`paper`, `medium` or `small`) <-
 overrides. The paper's values are the defaults in `base.yaml`.
 """
 
@@ -14,7 +14,7 @@ from focus.errors import ConfigError
 
 AGENTS_DIR = CONFIG_DIR / "agents"
 AGENT_NAMES = ("focus", "dreamer", "p2e", "apt")
-PRESETS = ("paper", "small")
+PRESETS = ("paper", "medium", "small")
 
 
 @dataclass(frozen=True)

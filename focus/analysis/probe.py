@@ -10,6 +10,7 @@ moved frames is below Dreamer's.
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -131,3 +132,25 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
             f"{'yes' if r.focus_beats_dreamer_rgb else 'no'} |"
         )
     return lines
+
+
+def write_summary(results: Path, out: Path) -> Path:
+    """`out/probe.md` and `out/probe.csv` (the table), `out/metrics.csv` (every score) and
+    each env's curves and grid, from the probe runs under `results/probe/`."""
+    out.mkdir(parents=True, exist_ok=True)
+    metrics, runs = probe_metrics(results), probe_runs(results)
+    if metrics.empty:
+        from focus.errors import FocusError
+
+        raise FocusError(f"no probe runs under {Path(results) / 'probe'}")
+    table = probe_table(metrics)
+    metrics.to_csv(out / "metrics.csv", index=False)
+    table.to_csv(out / "probe.csv", index=False)
+    for env in runs["env"]:
+        for name in ("curves", "grid"):
+            shutil.copyfile(
+                Path(results) / "probe" / env / f"{name}.png", out / f"{name}_{env}.png"
+            )
+    path = out / "probe.md"
+    path.write_text("# World-model probe\n\n" + "\n".join(markdown(table, runs)) + "\n")
+    return path

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from focus.agents.config import PRESETS
 from focus.config import CONFIG_DIR, build, merge, read_yaml
 from focus.errors import ConfigError
 
@@ -79,3 +80,4 @@ def _validate_probe(probe: ProbeConfig) -> None:
     need(probe.eval_every <= probe.updates, "eval_every must not exceed updates")
     need(0.0 <= probe.action_noise <= 1.0, "action_noise must lie in [0, 1]")
     need(probe.moved_distance > 0 and probe.moved_angle > 0, "moved thresholds must be positive")
+    need(probe.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")
