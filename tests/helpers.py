@@ -1,13 +1,20 @@
-"""Shared helpers: run a policy for one episode and collect the metrics row."""
+"""Shared helpers: run a policy for one episode and collect the metrics row; measure the
+rotation of objects left at rest after a known turn."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
 
 from focus.envs.base import ObjectCentricEnv
-from focus.envs.metrics import EpisodeMetrics
+from focus.envs.metrics import EpisodeMetrics, rotation_angle
+from focus.envs.scripted import still
+
+YAW = 0.6  # rad about the vertical
 
 
 def run_episode(
@@ -28,3 +35,20 @@ def run_episode(
         if truncated:
             break
     return metrics.row(), infos, observations
+
+
+def still_rotation_after_yaw(
+    env: ObjectCentricEnv, set_orientation: Callable[[np.ndarray], None]
+) -> np.ndarray:
+    """Rotation (rad, summed over objects) at each agent step of a still-robot episode in
+    which `set_orientation(q)` turns the first object, right after reset, from its spawn
+    orientation (the identity) to the wxyz quaternion `q` of a yaw of `YAW`."""
+    _, info = env.reset(seed=0)
+    set_orientation(np.array([math.cos(YAW / 2), 0.0, 0.0, math.sin(YAW / 2)]))
+    infos = [info]
+    for _ in range(env.config.episode_steps):
+        *_, info = env.step(still(info))
+        infos.append(info)
+    return np.array(
+        [rotation_angle(a["object_quat"], b["object_quat"]).sum() for a, b in pairwise(infos)]
+    )

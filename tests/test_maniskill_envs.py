@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
-from helpers import run_episode
+import torch
+from helpers import YAW, run_episode, still_rotation_after_yaw
+from mani_skill.utils.structs.pose import Pose
 
 from focus.envs import make_env
 from focus.envs.assets import check_assets
@@ -43,6 +45,26 @@ def test_still_robot_leaves_faucet_and_banana_alone():
             env.close()
         assert row[key] < 1e-3
         assert all(row[k] == 0 for k in row if k.startswith("sparse_found"))
+
+
+@pytest.mark.parametrize("name", ["ms_banana", "ms_can"])
+def test_resting_object_rotation_is_measured_exactly(name):
+    """A yaw set between two steps is measured to 1e-4 rad, and the object then lying still
+    for the rest of the episode adds below 1e-4 rad (its float32 quaternion is a little
+    shorter than unit length at this yaw)."""
+    env = make_env(name)
+    obj = env.backend._env.obj
+
+    def set_orientation(q: np.ndarray) -> None:
+        q = torch.as_tensor(q[None], dtype=torch.float32)
+        obj.set_pose(Pose.create_from_pq(p=obj.pose.p, q=q))
+
+    try:
+        rotation = still_rotation_after_yaw(env, set_orientation)
+    finally:
+        env.close()
+    assert rotation[0] == pytest.approx(YAW, abs=1e-4)
+    assert rotation[1:].sum() < 1e-4, rotation[1:].sum()
 
 
 @pytest.mark.parametrize("name", MS_ENVS)

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from helpers import run_episode
+from helpers import YAW, run_episode, still_rotation_after_yaw
 
 from focus.envs import make_env
 from focus.envs.scripted import GraspLift, Push, still
@@ -92,6 +92,25 @@ def test_stack_lift_red_cube(stack_env):
     # The green cube stays where it was.
     green = [info["object_pos"][1] for info in infos]
     assert np.linalg.norm(green[-1] - green[0]) < 0.01
+
+
+@pytest.mark.parametrize("fixture", ["lift_env", "stack_env"])
+def test_resting_cube_rotation_is_measured_exactly(fixture, request):
+    """A yaw set between two steps is measured to 1e-4 rad; the cubes then lying still for
+    the rest of the episode add below 1e-4 rad."""
+    env = request.getfixturevalue(fixture)
+    backend = env.backend
+    joint = backend._objects[0].joints[0]
+    sim = backend._env.sim
+
+    def set_orientation(q: np.ndarray) -> None:
+        position = sim.data.get_joint_qpos(joint)[:3]
+        sim.data.set_joint_qpos(joint, np.concatenate([position, q]))
+        sim.forward()
+
+    rotation = still_rotation_after_yaw(env, set_orientation)
+    assert rotation[0] == pytest.approx(YAW, abs=1e-4)
+    assert rotation[1:].sum() < 1e-4, rotation[1:].sum()
 
 
 @pytest.mark.parametrize(

@@ -47,6 +47,21 @@ def test_rotation_angle_closed_form():
     assert rotation_angle(q2, -q2)[0] == pytest.approx(0.0, abs=1e-6)
 
 
+def test_rotation_angle_near_zero_and_off_unit_length():
+    """Tiny rotations keep their size; float32 quaternions a little off unit length (as
+    ManiSkill reports them) give no rotation when identical and their true angle otherwise."""
+    yaw = np.linspace(0.0, math.pi, 201)
+    q = np.stack([np.cos(yaw / 2), 0 * yaw, 0 * yaw, np.sin(yaw / 2)], axis=-1)
+    q32 = q.astype(np.float32)
+    assert np.linalg.norm(q32.astype(np.float64), axis=-1).min() < 1.0  # arccos's bad case
+    np.testing.assert_array_equal(rotation_angle(q32, q32), 0.0)
+    identity = np.array([[1.0, 0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(rotation_angle(identity, q32), yaw, atol=1e-6)
+    np.testing.assert_allclose(rotation_angle(1.5 * identity, -0.5 * q), yaw, atol=1e-12)
+    tiny = np.array([[math.cos(5e-7), 0.0, math.sin(5e-7), 0.0]])
+    assert rotation_angle(identity, tiny)[0] == pytest.approx(1e-6, rel=1e-9)
+
+
 def _info(pos, contact=False, areas=(), sparse=0.0, angle=0.0, quat=(1.0, 0, 0, 0)):
     flags = {a: a in areas for a in ("up", "far", "close", "left", "right")}
     return {

@@ -12,9 +12,17 @@ from focus.envs.tasks import AREA_NAMES
 
 
 def rotation_angle(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Angle (rad) of the rotation between unit quaternions, row-wise (any convention)."""
-    dot = np.abs(np.sum(q1 * q2, axis=-1))
-    return 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+    """Angle (rad) of the rotation between two orientations, row-wise, from quaternions in any
+    component order and of any length (ManiSkill's are float32, slightly off unit length).
+
+    Twice the angle between the normalised float64 quaternions, by Kahan's
+    `2 atan2(|a - b|, |a + b|)`: exact for identical inputs and accurate near zero, where
+    `arccos` of the dot product turns rounding into up to 1e-3 rad a step."""
+    a, b = (np.asarray(q, dtype=np.float64) for q in (q1, q2))
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    b = np.where(np.sum(a * b, axis=-1, keepdims=True) < 0.0, -b, b)  # q and -q: one rotation
+    return 4.0 * np.arctan2(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
 
 
 class EpisodeMetrics:
