@@ -67,6 +67,36 @@ def test_resting_object_rotation_is_measured_exactly(name):
     assert rotation[1:].sum() < 1e-4, rotation[1:].sum()
 
 
+def test_faucet_starts_every_episode_at_its_start_angle():
+    """A handle left past its target and turning is back at TurnFaucet's start angle, at rest,
+    after reset; a still robot then never scores `turn` in a (short) episode."""
+    env = make_env("ms_faucet", episode_steps=25)
+    sim = env.backend._env
+    joint = int(sim.target_switch_link.joint.active_index[0])
+    start = float(sim.init_angle[0])
+
+    def turn_past_target() -> None:
+        qpos, qvel = sim.faucet.get_qpos(), sim.faucet.get_qvel()
+        qpos[:, joint] = float(sim.target_angle[0]) + 0.05
+        qvel[:, joint] = 1.0
+        sim.faucet.set_qpos(qpos)
+        sim.faucet.set_qvel(qvel)
+
+    try:
+        env.reset(seed=0)
+        turn_past_target()
+        _, info = env.reset(seed=1)
+        assert info["joint_angle"] == pytest.approx(start, abs=1e-6)
+        assert float(sim.faucet.get_qvel()[0, joint]) == 0.0
+        turn_past_target()
+        row, infos, _ = run_episode(env, still, seed=2)
+    finally:
+        env.close()
+    assert infos[0]["joint_angle"] == pytest.approx(start, abs=1e-6)
+    assert all(info["sparse"]["turn"] == 0 for info in infos)
+    assert row["ang_disp"] < 1e-4
+
+
 @pytest.mark.parametrize("name", MS_ENVS)
 def test_missing_assets_give_a_clear_error(name, tmp_path, monkeypatch):
     monkeypatch.setenv("MS_ASSET_DIR", str(tmp_path))

@@ -84,9 +84,21 @@ def _fixed_pose_envs() -> dict[str, type]:
             # Radians left to the target angle at the previous frame (the progress term).
             self.focus_previous_to_go = torch.zeros(self.num_envs, device=self.device)
 
+        def _after_reconfigure(self, options: dict) -> None:
+            super()._after_reconfigure(options)
+            # Every episode starts from the joint angles as built, the target switch at
+            # TurnFaucet's start angle (ManiSkill2's reset). ManiSkill 3.0.1 sets no angle on
+            # reset, so without reconfiguration an episode would start where the last ended.
+            start = self.faucet.get_qpos().clone()
+            switch = self.target_switch_link.joint.active_index
+            start[torch.arange(self.num_envs, device=self.device), switch] = self.init_angle
+            self.focus_start_qpos = start
+
         def _initialize_episode(self, env_idx: torch.Tensor, options: dict) -> None:
             super()._initialize_episode(env_idx, options)
             self.faucet.set_pose(fixed_pose(self, env_idx, self.model_offsets[env_idx, 2]))
+            self.faucet.set_qpos(self.focus_start_qpos[env_idx])
+            self.faucet.set_qvel(torch.zeros_like(self.focus_start_qpos[env_idx]))
             if self.gpu_sim_enabled:
                 self.scene._gpu_apply_all()
                 self.scene.px.gpu_update_articulation_kinematics()
