@@ -11,6 +11,8 @@ robosuite:
   control_freq: 20
   reward_shaping: true        # the dense tasks use robosuite's shaped reward
   orientation_gain: 1.0       # fraction of the end-effector orientation error corrected per frame
+  model_seed: 0               # seeds robosuite's model build, where Lift draws its cube's size:
+                              # every instance is the same env (reset seeds the episode)
   proprio: [robot0_joint_pos, robot0_joint_vel, robot0_eef_pos, robot0_eef_quat,
             robot0_gripper_qpos, robot0_gripper_qvel]
   camera: {lookat: [-0.05, 0.0, 0.86], distance: 0.75, azimuth: 180.0, elevation: -45.0}

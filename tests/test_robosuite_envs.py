@@ -94,6 +94,25 @@ def test_stack_lift_red_cube(stack_env):
     assert np.linalg.norm(green[-1] - green[0]) < 0.01
 
 
+@pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
+def test_fresh_instances_replay_the_same_episode(name):
+    """Two fresh instances reset with one seed and fed the same actions (a grasp and lift
+    driven by the first) give identical observations for a full episode: the cube size
+    robosuite draws when it builds the model is seeded too."""
+    envs = [make_env(name) for _ in range(2)]
+    try:
+        (obs, info), (other, _) = (env.reset(seed=11) for env in envs)
+        policy = GraspLift()
+        for step in range(envs[0].config.episode_steps + 1):
+            for key in obs:
+                np.testing.assert_array_equal(obs[key], other[key], err_msg=f"{key}, {step}")
+            action = policy(info)
+            (obs, _, _, _, info), (other, *_) = (env.step(action) for env in envs)
+    finally:
+        for env in envs:
+            env.close()
+
+
 @pytest.mark.parametrize("fixture", ["lift_env", "stack_env"])
 def test_resting_cube_rotation_is_measured_exactly(fixture, request):
     """A yaw set between two steps is measured to 1e-4 rad; the cubes then lying still for

@@ -46,6 +46,7 @@ class RobosuiteBackend(SimBackend):
             horizon=config.episode_steps * config.action_repeat + 1,
             ignore_done=True,
             hard_reset=False,
+            seed=int(sim["model_seed"]),
         )
         env = self._env
         self._robot = env.robots[0]
