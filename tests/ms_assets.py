@@ -12,9 +12,15 @@ from pathlib import Path
 
 import trimesh
 
+# Model-unit shape and ManiSkill's build scale of each object. The can has the real model's
+# bounding box and scale (info_pick_v0.json of mani_skill2_ycb): 0.103 m across at scale 1,
+# 0.072 m as built, inside the Panda's 0.08 m opening.
 YCB_SHAPES = {
-    "011_banana": trimesh.creation.box(extents=(0.18, 0.04, 0.035)),
-    "002_master_chef_can": trimesh.creation.cylinder(radius=0.05, height=0.14, sections=24),
+    "011_banana": (trimesh.creation.box(extents=(0.18, 0.04, 0.035)), 1.0),
+    "002_master_chef_can": (
+        trimesh.creation.cylinder(radius=0.051562, height=0.141795, sections=24),
+        0.7,
+    ),
 }
 
 FAUCET_FORWARD = 1.2  # model units (x ManiSkill's scale 0.169 = 0.2 m)
@@ -46,7 +52,7 @@ FAUCET_URDF = """<?xml version="1.0"?>
 def write_ycb(data_dir: Path) -> None:
     root = data_dir / "assets" / "mani_skill2_ycb"
     info = {}
-    for model_id, shape in YCB_SHAPES.items():
+    for model_id, (shape, scale) in YCB_SHAPES.items():
         mesh = shape.copy()
         mesh.apply_translation(-mesh.bounds.mean(axis=0))
         folder = root / "models" / model_id
@@ -54,7 +60,7 @@ def write_ycb(data_dir: Path) -> None:
         mesh.export(folder / "collision.ply")
         mesh.export(folder / "textured.obj")
         bbox = {"min": mesh.bounds[0].tolist(), "max": mesh.bounds[1].tolist()}
-        info[model_id] = {"bbox": bbox, "scales": [1.0], "density": 1000}
+        info[model_id] = {"bbox": bbox, "scales": [scale], "density": 1000}
     (root / "info_pick_v0.json").write_text(json.dumps(info))
 
 
