@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
-from helpers import run_episode
+import torch
+from helpers import YAW, run_episode, still_rotation_after_yaw
+from mani_skill.utils.structs.pose import Pose
 
 from focus.envs import make_env
 from focus.envs.assets import check_assets
@@ -43,6 +45,56 @@ def test_still_robot_leaves_faucet_and_banana_alone():
             env.close()
         assert row[key] < 1e-3
         assert all(row[k] == 0 for k in row if k.startswith("sparse_found"))
+
+
+@pytest.mark.parametrize("name", ["ms_banana", "ms_can"])
+def test_resting_object_rotation_is_measured_exactly(name):
+    """A yaw set between two steps is measured to 1e-4 rad, and the object then lying still
+    for the rest of the episode adds below 1e-4 rad (its float32 quaternion is a little
+    shorter than unit length at this yaw)."""
+    env = make_env(name)
+    obj = env.backend._env.obj
+
+    def set_orientation(q: np.ndarray) -> None:
+        q = torch.as_tensor(q[None], dtype=torch.float32)
+        obj.set_pose(Pose.create_from_pq(p=obj.pose.p, q=q))
+
+    try:
+        rotation = still_rotation_after_yaw(env, set_orientation)
+    finally:
+        env.close()
+    assert rotation[0] == pytest.approx(YAW, abs=1e-4)
+    assert rotation[1:].sum() < 1e-4, rotation[1:].sum()
+
+
+def test_faucet_starts_every_episode_at_its_start_angle():
+    """A handle left past its target and turning is back at TurnFaucet's start angle, at rest,
+    after reset; a still robot then never scores `turn` in a (short) episode."""
+    env = make_env("ms_faucet", episode_steps=25)
+    sim = env.backend._env
+    joint = int(sim.target_switch_link.joint.active_index[0])
+    start = float(sim.init_angle[0])
+
+    def turn_past_target() -> None:
+        qpos, qvel = sim.faucet.get_qpos(), sim.faucet.get_qvel()
+        qpos[:, joint] = float(sim.target_angle[0]) + 0.05
+        qvel[:, joint] = 1.0
+        sim.faucet.set_qpos(qpos)
+        sim.faucet.set_qvel(qvel)
+
+    try:
+        env.reset(seed=0)
+        turn_past_target()
+        _, info = env.reset(seed=1)
+        assert info["joint_angle"] == pytest.approx(start, abs=1e-6)
+        assert float(sim.faucet.get_qvel()[0, joint]) == 0.0
+        turn_past_target()
+        row, infos, _ = run_episode(env, still, seed=2)
+    finally:
+        env.close()
+    assert infos[0]["joint_angle"] == pytest.approx(start, abs=1e-6)
+    assert all(info["sparse"]["turn"] == 0 for info in infos)
+    assert row["ang_disp"] < 1e-4
 
 
 @pytest.mark.parametrize("name", MS_ENVS)

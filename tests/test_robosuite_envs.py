@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from helpers import run_episode
+from helpers import YAW, run_episode, still_rotation_after_yaw
 
 from focus.envs import make_env
 from focus.envs.scripted import GraspLift, Push, still
@@ -92,6 +92,44 @@ def test_stack_lift_red_cube(stack_env):
     # The green cube stays where it was.
     green = [info["object_pos"][1] for info in infos]
     assert np.linalg.norm(green[-1] - green[0]) < 0.01
+
+
+@pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
+def test_fresh_instances_replay_the_same_episode(name):
+    """Two fresh instances reset with one seed and fed the same actions (a grasp and lift
+    driven by the first) give identical observations for a full episode: the cube size
+    robosuite draws when it builds the model is seeded too."""
+    envs = [make_env(name) for _ in range(2)]
+    try:
+        (obs, info), (other, _) = (env.reset(seed=11) for env in envs)
+        policy = GraspLift()
+        for step in range(envs[0].config.episode_steps + 1):
+            for key in obs:
+                np.testing.assert_array_equal(obs[key], other[key], err_msg=f"{key}, {step}")
+            action = policy(info)
+            (obs, _, _, _, info), (other, *_) = (env.step(action) for env in envs)
+    finally:
+        for env in envs:
+            env.close()
+
+
+@pytest.mark.parametrize("fixture", ["lift_env", "stack_env"])
+def test_resting_cube_rotation_is_measured_exactly(fixture, request):
+    """A yaw set between two steps is measured to 1e-4 rad; the cubes then lying still for
+    the rest of the episode add below 1e-4 rad."""
+    env = request.getfixturevalue(fixture)
+    backend = env.backend
+    joint = backend._objects[0].joints[0]
+    sim = backend._env.sim
+
+    def set_orientation(q: np.ndarray) -> None:
+        position = sim.data.get_joint_qpos(joint)[:3]
+        sim.data.set_joint_qpos(joint, np.concatenate([position, q]))
+        sim.forward()
+
+    rotation = still_rotation_after_yaw(env, set_orientation)
+    assert rotation[0] == pytest.approx(YAW, abs=1e-4)
+    assert rotation[1:].sum() < 1e-4, rotation[1:].sum()
 
 
 @pytest.mark.parametrize(
