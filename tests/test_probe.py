@@ -77,7 +77,11 @@ def test_frame_splits_skip_the_context_and_pick_each_objects_moved_frames():
 
 def test_probe_table_verdicts_on_synthetic_metrics():
     rows = []
-    for env, obj, focus_iou, prior_iou in (("e", "a", 0.7, 0.5), ("e", "b", 0.7, 0.6)):
+    for env, obj, focus_iou, prior_iou in (
+        ("e", "a", 0.7, 0.5),
+        ("e", "b", 0.7, 0.6),
+        ("e", "c", float("nan"), float("nan")),
+    ):
         rows += [
             [env, 0, "static_prior", "none", "moved", obj, "iou", prior_iou, 10],
             [env, 5, "focus", "posterior", "moved", obj, "iou", focus_iou, 10],
@@ -87,9 +91,13 @@ def test_probe_table_verdicts_on_synthetic_metrics():
     import pandas as pd
 
     table = analysis.probe_table(pd.DataFrame(rows, columns=analysis.METRIC_COLUMNS))
-    assert table["masks_follow"].tolist() == [True, False]  # b: only 0.1 above its prior
-    assert table["focus_beats_dreamer_rgb"].tolist() == [True, True]
-    assert table["moved_frames"].tolist() == [10, 10]
+    # b: only 0.1 above its prior; c: never moved, no verdict
+    assert table["masks_follow"].tolist() == [True, False, None]
+    assert table["focus_beats_dreamer_rgb"].tolist() == [True, True, None]
+    assert table["moved_frames"].tolist() == [10, 10, 10]
+    text = "\n".join(analysis.markdown(table, pd.DataFrame()))
+    assert "| e | a | 10 | 0.700 (—) / 0.500 |" in text and "| yes | yes |" in text
+    assert "| no | yes |" in text and "| — | — |" in text
 
 
 @pytest.fixture(scope="module")

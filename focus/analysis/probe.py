@@ -57,10 +57,20 @@ def probe_runs(results: Path) -> pd.DataFrame:
                 "env": summary["env"],
                 "preset": summary["probe"]["preset"],
                 "updates": summary["updates"],
+                "moved_distance": summary["probe"]["moved_distance"],
+                "moved_angle": summary["probe"]["moved_angle"],
                 **{f"s_per_update_{m}": s for m, s in summary["seconds_per_update"].items()},
             }
         )
-    columns = ["env", "preset", "updates", "s_per_update_focus", "s_per_update_dreamer"]
+    columns = [
+        "env",
+        "preset",
+        "updates",
+        "moved_distance",
+        "moved_angle",
+        "s_per_update_focus",
+        "s_per_update_dreamer",
+    ]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -83,17 +93,28 @@ def probe_table(metrics: pd.DataFrame) -> pd.DataFrame:
                 & (part["metric"] == metric)
             ]
             row[column] = float(cell["value"].iloc[0]) if not cell.empty else float("nan")
-        row["masks_follow"] = bool(
-            row["iou_moved"] >= IOU_TARGET
-            and row["iou_moved"] >= row["prior_iou_moved"] + IOU_MARGIN
+        scored = not pd.isna(row["iou_moved"])
+        row["masks_follow"] = (
+            bool(
+                row["iou_moved"] >= IOU_TARGET
+                and row["iou_moved"] >= row["prior_iou_moved"] + IOU_MARGIN
+            )
+            if scored
+            else None
         )
-        row["focus_beats_dreamer_rgb"] = bool(row["rgb_moved_focus"] < row["rgb_moved_dreamer"])
+        row["focus_beats_dreamer_rgb"] = (
+            bool(row["rgb_moved_focus"] < row["rgb_moved_dreamer"]) if scored else None
+        )
         rows.append(row)
     return pd.DataFrame(rows)
 
 
 def _f(value: float, digits: int = 3) -> str:
     return "—" if pd.isna(value) else f"{value:.{digits}f}"
+
+
+def _verdict(value: object) -> str:
+    return "—" if value is None or pd.isna(value) else ("yes" if value else "no")
 
 
 def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
@@ -105,13 +126,14 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
         lines.append(
             f"- {run.env}: preset `{run.preset}`, {run.updates} updates "
             f"(FOCUS {run.s_per_update_focus:.3f} s, Dreamer {run.s_per_update_dreamer:.3f} s "
-            "per update)"
+            f"per update); moved = at least {run.moved_distance:g} m or "
+            f"{run.moved_angle:g} rad from the episode's start pose"
         )
     lines += [
         "",
-        "Moved frames: the object is at least 2 cm or 0.2 rad from its pose at the episode's "
-        "start (held-out episodes, frames after the open-loop context). IoU is pooled over "
-        "frames; MSE is over the object's true pixels, images in [-0.5, 0.5].",
+        "Scored: the held-out episodes' frames after the open-loop context. IoU is pooled "
+        "over frames; MSE is over the object's true pixels, images in [-0.5, 0.5]; — where "
+        "no frame qualifies.",
         "",
         "| env | object | moved frames | IoU moved: FOCUS (open-loop) / prior | IoU all: FOCUS / "
         "prior | RGB MSE moved: FOCUS / own slot / Dreamer / mean image | depth MSE moved: "
@@ -128,8 +150,7 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
             f"{_f(r.rgb_moved_mean_image, 4)} | {_f(r.depth_moved_focus, 4)} / "
             f"{_f(r.depth_moved_dreamer, 4)} / {_f(r.depth_moved_mean_image, 4)} | "
             f"{_f(r.rgb_moved_focus_open_loop, 4)} / {_f(r.rgb_moved_dreamer_open_loop, 4)} | "
-            f"{'yes' if r.masks_follow else 'no'} | "
-            f"{'yes' if r.focus_beats_dreamer_rgb else 'no'} |"
+            f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} |"
         )
     return lines
 
