@@ -90,7 +90,7 @@ def test_probe_table_verdicts_on_synthetic_metrics():
         ]
     import pandas as pd
 
-    table = analysis.probe_table(pd.DataFrame(rows, columns=analysis.METRIC_COLUMNS))
+    table = analysis.probe_table(pd.DataFrame(rows, columns=pm.METRIC_FIELDS))
     # b: only 0.1 above its prior; c: never moved, no verdict
     assert table["masks_follow"].tolist() == [True, False, None]
     assert table["focus_beats_dreamer_rgb"].tolist() == [True, True, None]

@@ -15,9 +15,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from focus.probe.metrics import METRIC_FIELDS
+
 IOU_TARGET = 0.6
 IOU_MARGIN = 0.15
-METRIC_COLUMNS = ["env", "updates", "model", "mode", "split", "object", "metric", "value", "frames"]
 
 # (column, model, mode, split, metric): the probe table's cells.
 CELLS = [
@@ -43,7 +44,7 @@ CELLS = [
 def probe_metrics(results: Path) -> pd.DataFrame:
     paths = sorted(Path(results).glob("probe/*/metrics.csv"))
     if not paths:
-        return pd.DataFrame(columns=METRIC_COLUMNS)
+        return pd.DataFrame(columns=METRIC_FIELDS)
     return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
 
 

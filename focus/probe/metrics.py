@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 CHANNELS = {"rgb": slice(0, 3), "depth": slice(3, 4)}
+# The columns of a probe's metrics.csv (one tidy row per score).
+METRIC_FIELDS = ["env", "updates", "model", "mode", "split", "object", "metric", "value", "frames"]
 _LOG_FLOOR = 1e-8
 
 

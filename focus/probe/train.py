@@ -9,7 +9,6 @@ metric); the baselines are scored once (updates 0, mode `none`).
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 import zlib
@@ -30,10 +29,9 @@ from focus.errors import FocusError
 from focus.probe import metrics as pm
 from focus.probe.dataset import load_split, motion_keys
 from focus.runner.config import ProbeConfig
-from focus.runner.logging import Progress
+from focus.runner.logging import CsvLog, Progress
 
 MODELS = ("focus", "dreamer")
-METRIC_FIELDS = ["env", "updates", "model", "mode", "split", "object", "metric", "value", "frames"]
 _MODEL_KEYS = ("rgb", "depth", "segmentation", "proprio", "action", "reward", "is_first")
 
 
@@ -174,25 +172,11 @@ def _digest(batch: dict[str, np.ndarray]) -> int:
     return crc
 
 
-class _Writer:
-    def __init__(self, path: Path, fields: list[str]) -> None:
-        self._file = path.open("w", newline="")
-        self._writer = csv.DictWriter(self._file, fields)
-        self._writer.writeheader()
-
-    def write(self, row: dict[str, Any]) -> None:
-        self._writer.writerow(row)
-        self._file.flush()
-
-    def close(self) -> None:
-        self._file.close()
-
-
 def run_probe(
     env_name: str, data_dir: Path, out: Path, probe: ProbeConfig, seed: int, log_every: int
 ) -> dict[str, Any]:
     """Trains both world models for `probe.updates`, scoring them every `probe.eval_every`;
-    writes metrics.csv, train.csv, curves and an image grid, and probe.json last."""
+    writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last."""
     manifest_path = data_dir / "dataset.json"
     if not manifest_path.exists():
         raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
@@ -216,9 +200,11 @@ def run_probe(
     batch_size, batch_length = batch_shape.pop()
 
     out.mkdir(parents=True, exist_ok=True)
+    for stale in [out / "probe.json", out / "metrics.csv", *out.glob("train_*.csv")]:
+        stale.unlink(missing_ok=True)  # a rerun starts over
     truth = heldout["segmentation"]
     splits = frame_splits(heldout, objects, probe)
-    scores = _Writer(out / "metrics.csv", METRIC_FIELDS)
+    scores = CsvLog(out / "metrics.csv")
     target = model_images(agents["dreamer"], heldout)
     baselines = score_mask_baselines(train["segmentation"], truth, splits, names)
     baselines += score_mean_image(
@@ -230,7 +216,7 @@ def run_probe(
     sampler = Replay(data_dir / "train", 10**9, extra_keys=motion_keys(objects))
     rng = np.random.default_rng(seed)
     seconds = dict.fromkeys(MODELS, 0.0)
-    log = None
+    logs = {m: CsvLog(out / f"train_{m}.csv") for m in MODELS}
     progress = Progress(f"probe {env_name}", probe.updates, 0, unit="updates")
     try:
         for update in range(1, probe.updates + 1):
@@ -242,12 +228,8 @@ def run_probe(
                 _, values = agent.train_world_model(data)
                 seconds[model] += time.perf_counter() - began
                 if update % log_every == 0 or update == 1:
-                    row = {k: float(v.detach()) for k, v in values.items()}
-                    row = {"update": update, "model": model, "batch": digest, **row}
-                    log = log or {}
-                    if model not in log:
-                        log[model] = _Writer(out / f"train_{model}.csv", list(row))
-                    log[model].write(row)
+                    losses = {k: float(v.detach()) for k, v in values.items()}
+                    logs[model].write({"update": update, "batch": digest, **losses})
             if update % probe.eval_every == 0 or update == probe.updates:
                 _evaluate(agents, heldout, truth, splits, names, probe, env_name, update, scores)
             if update % max(probe.updates // 50, 1) == 0 or update == probe.updates:
@@ -255,9 +237,6 @@ def run_probe(
     finally:
         progress.close()
         sampler.close()
-        scores.close()
-        for writer in (log or {}).values():
-            writer.close()
 
     from focus.probe.figures import write_curves, write_grid
 
@@ -281,7 +260,7 @@ def run_probe(
 def _row(env, updates, model, mode, split, obj, metric, value, count) -> dict[str, Any]:
     return dict(
         zip(
-            METRIC_FIELDS,
+            pm.METRIC_FIELDS,
             (env, updates, model, mode, split, obj, metric, value, count),
             strict=True,
         )
