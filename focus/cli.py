@@ -108,7 +108,13 @@ def _probe(args: argparse.Namespace) -> None:
 
     cfg = _probe_config(args)
     summary = run_probe(
-        args.env, Path(args.data), Path(args.out), cfg.probe, args.seed, cfg.log_every
+        args.env,
+        Path(args.data),
+        Path(args.out),
+        cfg.probe,
+        args.seed,
+        cfg.log_every,
+        _parse_overrides(args.agent_set),
     )
     rates = ", ".join(f"{m} {s:.3f} s" for m, s in summary["seconds_per_update"].items())
     print(f"probe {args.env}: {summary['updates']} updates ({rates} per update) in {args.out}")
@@ -188,6 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     probe.add_argument("--env", required=True)
     probe.add_argument("--data", required=True, help="dataset directory of `focus probe-data`")
     probe.add_argument("--out", required=True, help="directory for metrics, curves and grid")
+    probe.add_argument("--agent-set", action="append", default=[], help="both models' KEY=VALUE")
     for probe_parser, run in ((probe_data, _probe_data), (probe, _probe)):
         probe_parser.add_argument("--seed", type=int, default=0)
         probe_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")

@@ -173,10 +173,17 @@ def _digest(batch: dict[str, np.ndarray]) -> int:
 
 
 def run_probe(
-    env_name: str, data_dir: Path, out: Path, probe: ProbeConfig, seed: int, log_every: int
+    env_name: str,
+    data_dir: Path,
+    out: Path,
+    probe: ProbeConfig,
+    seed: int,
+    log_every: int,
+    agent_overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Trains both world models for `probe.updates`, scoring them every `probe.eval_every`;
-    writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last."""
+    writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last.
+    `agent_overrides` apply to both models' configs."""
     manifest_path = data_dir / "dataset.json"
     if not manifest_path.exists():
         raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
@@ -191,7 +198,7 @@ def run_probe(
     agents = {}
     for model in MODELS:
         torch.manual_seed(seed)
-        cfg = load_agent_config(model, probe.preset)
+        cfg = load_agent_config(model, probe.preset, agent_overrides)
         agents[model] = make_agent(model, obs_space, act_space, cfg)
     configs = {m: a.cfg for m, a in agents.items()}
     batch_shape = {(c.batch_size, c.batch_length) for c in configs.values()}
