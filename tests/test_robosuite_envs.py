@@ -1,5 +1,8 @@
 """robosuite envs in the real simulator: observations, scripted grasp/push, masks, errors."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from helpers import run_episode
@@ -102,3 +105,16 @@ def test_bad_actions_raise(lift_env, action, message):
     lift_env.reset(seed=0)
     with pytest.raises(InvalidActionError, match=message):
         lift_env.step(action)
+
+
+def test_envs_left_open_exit_cleanly():
+    """The render contexts of envs never closed (one dropped, one alive at exit) are freed
+    before EGL is torn down: no `GLContext.__del__` traceback at interpreter exit."""
+    code = (
+        "import gc; from focus.envs import make_env;"
+        "dropped = make_env('rs_stack'); dropped.reset(); del dropped; gc.collect();"
+        "env = make_env('rs_lift'); env.reset()"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr and "Exception ignored" not in result.stderr

@@ -11,6 +11,8 @@ Images are returned top row first.
 
 from __future__ import annotations
 
+import atexit
+import weakref
 from dataclasses import dataclass
 
 import mujoco
@@ -67,6 +69,11 @@ class MujocoRenderer:
         self._gl = mujoco.gl_context.GLContext(size, size)
         self._gl.make_current()
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        # Freed on close(), on garbage collection, or at exit by a hook registered after EGL's
+        # own `eglTerminate` hook, so (atexit runs LIFO) before the display is torn down.
+        self._release = weakref.finalize(self, _release, self._gl, self._context)
+        self._release.atexit = False
+        atexit.register(self._release)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
         self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scene = mujoco.MjvScene(model, maxgeom=max_geoms)
@@ -150,5 +157,12 @@ class MujocoRenderer:
         return segmentation
 
     def close(self) -> None:
-        self._context.free()
-        self._gl.free()
+        self._release()
+        atexit.unregister(self._release)
+
+
+def _release(gl: mujoco.gl_context.GLContext, context: mujoco.MjrContext) -> None:
+    """Frees the render context and then its GL context (once; see `MujocoRenderer`)."""
+    gl.make_current()
+    context.free()
+    gl.free()
