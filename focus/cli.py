@@ -108,7 +108,12 @@ def _analysis(args: argparse.Namespace) -> None:
 def _add_training(sub, stage: str, help_text: str) -> None:
     parser = sub.add_parser(stage, help=help_text)
     parser.add_argument("--env", required=True)
-    parser.add_argument("--agent", required=True, choices=["focus", "dreamer", "p2e", "apt"])
+    parser.add_argument(
+        "--agent",
+        required=True,
+        help="an agent of config/agents/ (focus.agents.config.AGENT_NAMES)"
+        + ("; or `random`, the uniform-action control" if stage == "explore" else ""),
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
     parser.add_argument("--run-dir", required=True, help="output; rerunning resumes it")

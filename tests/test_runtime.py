@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -12,11 +13,13 @@ from pathlib import Path
 import pytest
 import torch
 
+from focus.agents.config import AGENT_NAMES, CONTROL
+from focus.errors import ConfigError
 from focus.runner import checkpoint
 from focus.runner.loop import RunSpec, run_stage
 
 pytestmark = pytest.mark.slow
-AGENTS = ["focus", "dreamer", "p2e", "apt"]
+AGENTS = list(AGENT_NAMES)
 RUN_FILES = ["config.yaml", "episodes.csv", "eval.csv", "train.csv", "summary.json"]
 
 
@@ -84,6 +87,36 @@ def test_dense_runs(agent, tmp_path):
     _check_run_dir(run_dir, 200)
     rewards = [float(r["return"]) for r in _episodes(run_dir)]
     assert any(r > 0 for r in rewards), "the shaped reward of Lift is positive near the cube"
+
+
+def test_random_control_explores_resumes_and_never_learns(tmp_path):
+    run_dir = tmp_path / "random"
+    summary = run_stage(RunSpec("explore", "rs_lift", CONTROL, 0, run_dir, "ci"))
+    assert (summary["agent"], summary["frames"], summary["episodes"]) == (CONTROL, 300, 6)
+    assert summary["updates"] == 0 and summary["evaluations"] == 2
+    for name in ("config.yaml", "episodes.csv", "eval.csv"):
+        assert (run_dir / name).stat().st_size > 0, name
+    assert not (run_dir / "train.csv").exists() and not (run_dir / "replay").exists()
+    # Resumed from its 200-frame checkpoint, it redoes the last two episodes (the same actions;
+    # a fresh simulator differs from a continued one only in rounding).
+    resumed = tmp_path / "resumed"
+    shutil.copytree(run_dir, resumed)
+    (resumed / "summary.json").unlink()
+    (resumed / "checkpoints" / checkpoint.PREVIOUS).unlink()
+    shutil.copyfile(
+        resumed / "checkpoints" / "frames_000000200.pt", resumed / "checkpoints" / checkpoint.LAST
+    )
+    assert run_stage(RunSpec("explore", "rs_lift", CONTROL, 0, resumed, "ci"))["episodes"] == 6
+    for name in ("episodes.csv", "eval.csv"):
+        with (resumed / name).open(newline="") as a, (run_dir / name).open(newline="") as b:
+            again, first = list(csv.DictReader(a)), list(csv.DictReader(b))
+        assert len(again) == len(first) and again[0].keys() == first[0].keys()
+        for row, expected in zip(again, first, strict=True):
+            assert {k: float(v) for k, v in row.items()} == pytest.approx(
+                {k: float(v) for k, v in expected.items()}, rel=1e-9, abs=1e-12
+            )
+    with pytest.raises(ConfigError, match="only in the explore stage"):
+        run_stage(RunSpec("adapt", "rs_lift", CONTROL, 0, tmp_path / "a", "ci", source=run_dir))
 
 
 def test_kill_and_resume_loses_and_duplicates_nothing(tmp_path):

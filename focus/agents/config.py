@@ -14,6 +14,7 @@ from focus.errors import ConfigError
 
 AGENTS_DIR = CONFIG_DIR / "agents"
 AGENT_NAMES = ("focus", "dreamer", "p2e", "apt")
+CONTROL = "random"  # explore stage only: uniform random actions, no config, no updates
 PRESETS = ("paper", "small")
 
 

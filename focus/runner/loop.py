@@ -2,7 +2,8 @@
 
 A run directory is the unit of work: the same command on the same directory resumes from
 its last checkpoint (taken at episode ends), and a finished run (`summary.json` present) is
-left as it is. Frames are the unit of every budget.
+left as it is. Frames are the unit of every budget. The explore stage also runs the `random`
+control: the same loop with uniform actions, no replay and no updates.
 """
 
 from __future__ import annotations
@@ -22,12 +23,14 @@ import yaml
 from focus import provenance
 from focus.agents import load_agent_config, make_agent
 from focus.agents.agent import Agent
+from focus.agents.config import CONTROL
+from focus.agents.control import RandomControl, uniform_action
 from focus.config import to_dict
 from focus.data import Replay
 from focus.envs import make_env
 from focus.envs.base import ObjectCentricEnv
 from focus.envs.metrics import EpisodeMetrics
-from focus.errors import FocusError
+from focus.errors import ConfigError, FocusError
 from focus.runner import checkpoint
 from focus.runner.config import RunConfig, load_run_config
 from focus.runner.logging import CsvLog, Progress, Scalars
@@ -76,8 +79,8 @@ class _Session:
     """What one invocation of a run works with."""
 
     env: ObjectCentricEnv
-    agent: Agent
-    replay: Replay
+    agent: Agent | RandomControl
+    replay: Replay | None  # None for the control, which never learns
     logs: dict[str, CsvLog]
     scalars: Scalars
     rng: np.random.Generator
@@ -92,7 +95,16 @@ class Run:
     def __init__(self, spec: RunSpec) -> None:
         self.spec = spec
         self.cfg: RunConfig = load_run_config(spec.profile, spec.run_overrides)
-        self.agent_cfg = load_agent_config(spec.agent, self.cfg.agent_preset, spec.agent_overrides)
+        self.learns = spec.agent != CONTROL
+        if not self.learns and (spec.stage != "explore" or spec.agent_overrides):
+            raise ConfigError(
+                f"the {CONTROL} control runs only in the explore stage and has no agent config"
+            )
+        self.agent_cfg = (
+            load_agent_config(spec.agent, self.cfg.agent_preset, spec.agent_overrides)
+            if self.learns
+            else None
+        )
         self.dir = Path(spec.run_dir)
         self.budget = getattr(self.cfg, spec.stage).frames
         if spec.stage == "adapt" and spec.source is None:
@@ -117,7 +129,7 @@ class Run:
             **self._identity(task),
             "source": str(spec.source) if spec.source else None,
             "run": to_dict(self.cfg),
-            "agent_config": to_dict(self.agent_cfg),
+            "agent_config": to_dict(self.agent_cfg) if self.learns else None,
             "env_config": to_dict(env.config),
         }
 
@@ -151,17 +163,23 @@ class Run:
             raise FocusError(f"env {spec.env} has tasks {env.tasks}, not '{task}'")
         self._write_config(self._resolved_config(env, task))
         torch.manual_seed(spec.seed)
-        session = _Session(
-            env=env,
-            agent=make_agent(spec.agent, env.observation_space, env.action_space, self.agent_cfg),
-            replay=Replay(
+        rng = np.random.default_rng(spec.seed)
+        if self.learns:
+            agent = make_agent(spec.agent, env.observation_space, env.action_space, self.agent_cfg)
+            replay = Replay(
                 self.dir / "replay",
                 self.cfg.replay_capacity,
                 extra_keys=tuple(_reward_key(t) for t in env.tasks),
-            ),
+            )
+        else:
+            agent, replay = RandomControl(env.action_space, rng), None
+        session = _Session(
+            env=env,
+            agent=agent,
+            replay=replay,
             logs={n: CsvLog(self.dir / f"{n}.csv") for n in ("episodes", "eval", "train")},
             scalars=Scalars(self.dir / "tb"),
-            rng=np.random.default_rng(spec.seed),
+            rng=rng,
             task=task,
             random_phase=spec.stage != "adapt",
         )
@@ -185,7 +203,8 @@ class Run:
         finally:
             progress.close()
             session.scalars.close()
-            session.replay.close()
+            if session.replay is not None:
+                session.replay.close()
         summary = self._summary(env, counters, time.monotonic() - began, task)
         (self.dir / "summary.json").write_text(json.dumps(summary, indent=2))
         return summary
@@ -204,6 +223,8 @@ class Run:
         first: bool,
         last: bool,
     ) -> None:
+        if self.s.replay is None:
+            return
         record: dict[str, Any] = {k: obs[k] for k in _OBS_KEYS}
         record.update(action=action, reward=reward, is_first=first, is_last=last)
         record.update({_reward_key(name): value for name, value in sparse.items()})
@@ -222,7 +243,7 @@ class Run:
         done = False
         while not done:
             if s.random_phase and counters.frames < cfg.seed_frames:
-                action = s.rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+                action = uniform_action(env.action_space, s.rng)
             else:
                 action, state = s.agent.policy(obs, state, ACTING_MODE[self.spec.stage])
             obs, env_reward, terminated, truncated, info = env.step(action)
@@ -244,6 +265,8 @@ class Run:
         """Runs the updates the frames since the last one call for (one per `train_every`)."""
         s, cfg = self.s, self.cfg
         counters = s.counters
+        if not self.learns:
+            return
         while counters.credit >= cfg.train_every:
             counters.credit -= cfg.train_every
             values = self._update()
@@ -325,7 +348,7 @@ class Run:
             "counters": vars(counters).copy(),
             "numpy_rng": s.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
-            "replay_last_id": s.replay.last_id,
+            "replay_last_id": None if s.replay is None else s.replay.last_id,
         }
         checkpoint.save(folder, state, milestone=reached[-1] if reached else None)
 
@@ -338,14 +361,16 @@ class Run:
             s.counters = Counters(**state["counters"])
             s.rng.bit_generator.state = state["numpy_rng"]
             torch.set_rng_state(state["torch_rng"])
-            s.replay.truncate(state["replay_last_id"])
+            if s.replay is not None:
+                s.replay.truncate(state["replay_last_id"])
             s.logs["episodes"].truncate(s.counters.episodes)
             s.logs["eval"].truncate(s.counters.evals)
             s.logs["train"].truncate(s.counters.train_rows)
             return
         for log in s.logs.values():
             log.truncate(0)
-        s.replay.truncate(-1)
+        if s.replay is not None:
+            s.replay.truncate(-1)
         s.counters = Counters(
             next_eval=self.cfg.eval_every, next_checkpoint=self.cfg.checkpoint_every
         )
