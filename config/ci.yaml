@@ -4,6 +4,7 @@ scale: >-
   CI SCALE: a few hundred frames per run; a test of the pipeline, not a result.
 envs: [rs_lift]
 agents: [focus, dreamer, p2e, apt]
+controls: [random]            # explore only: uniform random actions (focus/agents/control.py)
 seeds: [0]
 dense:
   envs: [rs_lift]

@@ -7,6 +7,7 @@ scale: >-
   paper's (2M-frame exploration, 3 seeds, paper-size agents).
 envs: [rs_lift, rs_stack]
 agents: [focus, dreamer, p2e, apt]
+controls: [random]            # explore only: uniform random actions (focus/agents/control.py)
 seeds: [0]
 dense:
   envs: [rs_lift, rs_stack]

@@ -4,6 +4,7 @@ scale: >-
   PAPER SCALE: 2M exploration frames, 100k adaptation frames, 3 seeds, paper-size agents.
 envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]
 agents: [focus, dreamer, p2e, apt]
+controls: [random]            # explore only: uniform random actions (focus/agents/control.py)
 seeds: [0, 1, 2]
 dense:
   envs: [rs_lift, rs_stack, ms_faucet]

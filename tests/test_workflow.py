@@ -10,6 +10,9 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
+
+from focus.agents.config import AGENT_NAMES, CONTROL
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
@@ -38,10 +41,11 @@ def _job_counts(output: str) -> dict[str, int]:
 
 def test_paper_profile_plans_every_job(tmp_path):
     empty = ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]  # no earlier results
-    counts = _job_counts(_snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout)
+    plan = _snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout
+    counts = _job_counts(plan)
     assert counts == {
         "envcheck": 5,
-        "explore": 5 * 4 * 3,
+        "explore": 5 * (4 + 1) * 3,  # the four agents and the random control
         "adapt": 7 * 4 * 3,  # seven sparse tasks
         "dense": 3 * 2 * 3,  # Lift, Stack, Turn Faucet x FOCUS, Dreamer x seeds
         "recon": 5,
@@ -50,14 +54,41 @@ def test_paper_profile_plans_every_job(tmp_path):
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 177,
+        "total": 192,
     }
+
+    # The control's jobs simulate only: no GPU, unlike the agents'.
+    def job(agent: str) -> str:
+        output = tmp_path / "r" / "explore" / "rs_lift" / agent / "seed0" / "summary.json"
+        return next(j for j in plan.split("\n\n") if f"output: {output}" in j)
+
+    assert " gpu=0," in job(CONTROL) and " gpu=1," in job("apt")
+
+
+@pytest.mark.parametrize("profile", ["config/config.yaml", "config/paper.yaml", "config/ci.yaml"])
+def test_control_adds_one_explore_job_per_env_and_seed(profile, tmp_path):
+    where = ["--configfile", profile, "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]
+    with_control = _job_counts(_snakemake("-n", *where).stdout)
+    without = _job_counts(_snakemake("-n", *where, "controls=[]").stdout)
+    config = yaml.safe_load((ROOT / profile).read_text())
+    assert config["controls"] == [CONTROL]
+    added = len(config["envs"]) * len(config["seeds"])
+    assert with_control["explore"] == without["explore"] + added
+    assert with_control["total"] == without["total"] + added
+    for rule in ("adapt", "dense", "recon"):
+        assert with_control[rule] == without[rule]
+
+
+def test_schema_names_the_package_agents_and_control():
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    assert tuple(schema["definitions"]["agent"]["enum"]) == AGENT_NAMES
+    assert schema["definitions"]["control"]["enum"] == [CONTROL]
 
 
 def test_default_profile_plans_the_whole_pipeline(tmp_path):
     result = _snakemake("-n", "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p")
     counts = _job_counts(result.stdout)
-    assert counts["explore"] == 8 and counts["adapt"] == 8 and counts["dense"] == 4
+    assert counts["explore"] == 10 and counts["adapt"] == 8 and counts["dense"] == 4
     assert counts["envcheck"] == 2 and counts["report"] == 1
 
 

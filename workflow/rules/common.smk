@@ -13,6 +13,10 @@ ENV_TASKS = {
     for name, block in yaml.safe_load(open("config/envs.yaml"))["envs"].items()
 }
 SEEDS = config["seeds"]
+# The names a profile may use, from the schema that validates it.
+NAMES = yaml.safe_load(open("workflow/schemas/config.schema.yaml"))["definitions"]
+AGENT_NAMES = NAMES["agent"]["enum"]
+CONTROL_NAMES = NAMES["control"]["enum"]
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
 
@@ -28,7 +32,9 @@ ANALYSIS_CODE = sorted(glob.glob("focus/analysis/*.py"))
 
 
 def agent_configs(wildcards):
-    """The config files that resolve one agent's hyperparameters."""
+    """The config files that resolve one agent's hyperparameters (none for a control)."""
+    if wildcards.agent in CONTROL_NAMES:
+        return []
     return [
         "config/agents/base.yaml",
         f"config/agents/{wildcards.agent}.yaml",
@@ -54,7 +60,7 @@ def explore_targets():
     return expand(
         run_dir("explore", "{env}", "{agent}", "seed{seed}", "summary.json"),
         env=config["envs"],
-        agent=config["agents"],
+        agent=config["agents"] + config["controls"],
         seed=SEEDS,
     )
 
@@ -74,6 +80,6 @@ def recon_targets():
 
 wildcard_constraints:
     env="|".join(ENV_TASKS),
-    agent="focus|dreamer|p2e|apt",
+    agent="|".join(AGENT_NAMES),
     seed=r"\d+",
     task="push|lift|turn",

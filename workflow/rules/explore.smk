@@ -1,6 +1,8 @@
 rule explore:
-    """The explore stage of one (env, agent, seed). Only summary.json is declared: the run
-    directory's checkpoints stay when a job is killed, and a rerun resumes from them."""
+    """The explore stage of one (env, agent or control, seed). Only summary.json is declared:
+    the run directory's checkpoints stay when a job is killed, and a rerun resumes from them."""
+    wildcard_constraints:
+        agent="|".join(AGENT_NAMES + CONTROL_NAMES),
     input:
         RUN_CONFIG,
         "config/envs.yaml",
@@ -16,7 +18,7 @@ rule explore:
         f"{RESULTS}/logs/explore/{{env}}_{{agent}}_seed{{seed}}.log",
     threads: TRAIN["threads"]
     resources:
-        gpu=TRAIN["gpus"],
+        gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],
         mem_mb=TRAIN["mem_mb"],
         runtime=TRAIN["runtime"],
     shell:

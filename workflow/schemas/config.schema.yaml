@@ -2,10 +2,11 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline profile (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [profile, scale, envs, agents, seeds, dense, recon, env_notes, results, container, reports, resources]
+required: [profile, scale, envs, agents, controls, seeds, dense, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   agent: {type: string, enum: [focus, dreamer, p2e, apt]}
+  control: {type: string, enum: [random], description: "explore stage only: no model, no updates"}
   resources:
     type: object
     additionalProperties: false
@@ -20,6 +21,7 @@ properties:
   scale: {type: string, minLength: 1}
   envs: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/env"}}
   agents: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
+  controls: {type: array, uniqueItems: true, items: {$ref: "#/definitions/control"}}
   seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
   dense:
     type: object
