@@ -6,11 +6,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
 
-from focus.analysis import stages
+from focus.analysis import published, stages
+from focus.analysis.figures import AGENT_COLOURS
 from focus.analysis.scope import load_scope
 
 METRICS = ["contact", "pos_disp", "ang_disp"] + [
@@ -35,6 +38,22 @@ def _episode(frame: int, found: float, contact: float, ret: float = 0.0) -> dict
     row.update(dict.fromkeys(METRICS, 0.0))
     row.update(contact=contact, pos_disp=2 * contact, sparse_push=found, sparse_found_push=found)
     return row
+
+
+def _scope(tmp_path: Path, seeds: list[int]):
+    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "ci.yaml").read_text())
+    config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=seeds)
+    scope_file = tmp_path / "scope.yaml"
+    scope_file.write_text(yaml.safe_dump(config))
+    return load_scope(scope_file)
+
+
+def _control_pixels(png: Path) -> int:
+    """Pixels of exactly the control's colour (markers and legend; text antialiasing on white
+    makes only greys)."""
+    rgb = np.round(plt.imread(png)[..., :3] * 255).astype(int)
+    colour = [int(AGENT_COLOURS[published.CONTROL][i : i + 2], 16) for i in (1, 3, 5)]
+    return int((rgb == colour).all(-1).sum())
 
 
 @pytest.fixture
@@ -67,11 +86,7 @@ def synthetic(tmp_path):
         1,
         [_episode(250, 0, 0, 3.0), _episode(500, 0, 0, 5.0)],
     )
-    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "ci.yaml").read_text())
-    config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=[0, 1])
-    scope_file = tmp_path / "scope.yaml"
-    scope_file.write_text(yaml.safe_dump(config))
-    return results, load_scope(scope_file), tmp_path / "reports"
+    return results, _scope(tmp_path, [0, 1]), tmp_path / "reports"
 
 
 def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
@@ -113,6 +128,7 @@ def test_figures_and_report(synthetic):
     assert "| FOCUS | RedCube Push | 0.67 | 3.00 ± 1.41 (n=2) |" in report
     assert "| APT | RedCube Push | 0 | n/a: agent not in profile |" in report
     assert "[dense_tasks](figures/dense_tasks.png)" in report
+    assert _control_pixels(out / "figures" / "exploration_over_time.png") == 0  # no control runs
 
 
 def test_analysis_imports_no_torch_and_no_simulator():
@@ -123,3 +139,53 @@ def test_analysis_imports_no_torch_and_no_simulator():
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+def test_the_random_control_in_tables_figure_and_report(tmp_path):
+    """FOCUS is above the control by more than the spread over seeds, Dreamer is not."""
+    results = tmp_path / "results"
+    contact = {"focus": (0.2, 0.2), "dreamer": (0.1, 0.2), published.CONTROL: (0.05, 0.15)}
+    for agent, values in contact.items():
+        for seed, value in enumerate(values):
+            _run(results, "explore", "rs_lift", agent, seed, [_episode(250, 0, value)])
+    out = tmp_path / "reports"
+    scope = _scope(tmp_path, [0, 1])
+    stages.run_aggregate(results, scope, out)
+    t2 = pd.read_csv(out / "tables" / "table2_exploration.csv")
+    control = t2[(t2.env == "rs_lift") & (t2.agent == published.CONTROL)].set_index("metric")
+    assert control.loc["contact", "mean"] == pytest.approx(0.1)
+    assert control.loc["contact", "std"] == pytest.approx(math.sqrt(0.005))
+    assert control["paper"].isna().all() and control.loc["contact", "seeds"] == 2
+    t1 = pd.read_csv(out / "tables" / "table1_sparse_found.csv")
+    found = t1[(t1.agent == published.CONTROL) & (t1.column == "RedCube Push")].iloc[0]
+    assert found["mean"] == 0.0 and found["status"] == "ok" and math.isnan(found["paper"])
+    assert (
+        "| Red cube | Random (our control) | 0.10 ± 0.07 | 0.20 ± 0.14 |"
+        in (out / "tables" / "table2_exploration.md").read_text()
+    )
+    latex = (out / "tables" / "table1_sparse_found.tex").read_text()
+    assert r"Random (our control) & 0.00 $\pm$ 0.00 &" in latex
+    stages.run_figures(results, scope, out)
+    assert _control_pixels(out / "figures" / "exploration_over_time.png") > 50
+    report = stages.run_report(results, scope, out).read_text()
+    assert "| Red cube | Random (our control) | contact | — | 0.10 ± 0.07 (n=2) |" in report
+    assert "| Random (our control) | RedCube Push | — | 0.00 ± 0.00 (n=2) |" in report
+    assert (
+        "| Red cube | contact | +0.1 > spread 0.0707: above | +0.05 ≤ spread 0.141: not above |"
+        in report
+    )
+    assert (
+        "| Red cube | pos_disp | +0.2 > spread 0.141: above | +0.1 ≤ spread 0.283: not above |"
+        in report
+    )
+    # One seed each: no spread to compare.
+    one = tmp_path / "one_seed"
+    for agent, values in contact.items():
+        _run(one / "results", "explore", "rs_lift", agent, 0, [_episode(250, 0, values[0])])
+    scope = _scope(one, [0])
+    stages.run_aggregate(one / "results", scope, one / "reports")
+    stages.run_figures(one / "results", scope, one / "reports")
+    report = stages.run_report(one / "results", scope, one / "reports").read_text()
+    assert (
+        "| Red cube | contact | +0.15, one seed: no spread | +0.05, one seed: no spread |" in report
+    )

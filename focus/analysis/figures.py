@@ -1,5 +1,6 @@
 """The paper's figures as PNG and PDF: curves are mean ± standard error over seeds against
-frames, one panel per task, with one colour per agent throughout."""
+frames, one panel per task, with one colour per agent throughout (the random control: purple,
+dashed)."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from focus.analysis.published import AGENT_LABELS, AGENTS
+from focus.analysis.published import AGENT_LABELS, CONTROL, ROWS
 
-AGENT_COLOURS = dict(zip(AGENTS, ("#d62728", "#1f77b4", "#2ca02c", "#ff7f0e"), strict=True))
+AGENT_COLOURS = dict(
+    zip(ROWS, ("#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd"), strict=True)
+)
 
 
 def _save(fig: plt.Figure, stem: Path) -> list[Path]:
@@ -35,7 +38,8 @@ def curve_panels(
     suptitle: str,
     stem: Path,
 ) -> list[Path]:
-    """One panel per entry of `panels` (values of `panel_keys`), one line per agent."""
+    """One panel per entry of `panels` (values of `panel_keys`), one line per agent or control
+    with runs."""
     count = max(len(panels), 1)
     cols = min(count, 4)
     rows = (count + cols - 1) // cols
@@ -47,12 +51,13 @@ def curve_panels(
         for key, value in zip(panel_keys, panel, strict=True):
             mask &= curves[key] == value
         data = curves[mask]
-        for agent in AGENTS:
+        for agent in ROWS:
             line = data[data.agent == agent].sort_values("frame")
             if line.empty:
                 continue
             colour = AGENT_COLOURS[agent]
-            ax.plot(line.frame, line["mean"], "o-", ms=3, color=colour, label=AGENT_LABELS[agent])
+            style = "o--" if agent == CONTROL else "o-"
+            ax.plot(line.frame, line["mean"], style, ms=3, color=colour, label=AGENT_LABELS[agent])
             ax.fill_between(
                 line.frame, line["mean"] - line.se, line["mean"] + line.se, color=colour, alpha=0.2
             )

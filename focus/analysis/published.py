@@ -1,11 +1,20 @@
-"""The paper's published numbers (SPEC section 10), keyed by our env, agent and task names."""
+"""The paper's published numbers (SPEC section 10), keyed by our env, agent and task names,
+and the rows of our tables: the paper's agents, then our random control (no paper value)."""
 
 from __future__ import annotations
 
 import math
 
 AGENTS = ("focus", "dreamer", "p2e", "apt")
-AGENT_LABELS = {"focus": "FOCUS", "dreamer": "Dreamer", "p2e": "P2E", "apt": "APT"}
+CONTROL = "random"  # uniform random actions (focus/agents/control.py); not in the paper
+ROWS = (*AGENTS, CONTROL)
+AGENT_LABELS = {
+    "focus": "FOCUS",
+    "dreamer": "Dreamer",
+    "p2e": "P2E",
+    "apt": "APT",
+    CONTROL: "Random (our control)",
+}
 
 # Table 1 columns: (env, task) -> the paper's column name.
 TABLE1_TASKS = {
@@ -69,8 +78,19 @@ TABLE2 = {
 
 
 def table1(agent: str, env: str, task: str) -> float:
+    """The paper's value; NaN for the control."""
+    if agent == CONTROL:
+        return math.nan
     return TABLE1[agent][list(TABLE1_TASKS).index((env, task))]
 
 
 def table2(env: str, agent: str, metric: str) -> float:
+    """The paper's value; NaN for the control and where the metric does not apply."""
+    if agent == CONTROL:
+        return math.nan
     return TABLE2[(env, agent)][TABLE2_METRICS.index(metric)]
+
+
+def applicable(env: str, metric: str) -> bool:
+    """False where the paper has no value for any agent (the faucet does not move)."""
+    return any(not math.isnan(table2(env, agent, metric)) for agent in AGENTS)

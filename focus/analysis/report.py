@@ -1,4 +1,5 @@
-"""REPORT.md: the paper's numbers beside ours, the scale of our run, and every gap explained."""
+"""REPORT.md: the paper's numbers beside ours, the scale of our run, every gap explained, and
+each agent against the random control."""
 
 from __future__ import annotations
 
@@ -19,8 +20,48 @@ def _ours(row: pd.Series) -> str:
     return f"n/a: {row['status']}"
 
 
-def _paper(value: float) -> str:
+def _paper(value: float, agent: str) -> str:
+    if agent == published.CONTROL:
+        return "—"  # ours alone: the paper has no such row
     return "-" if math.isnan(value) else f"{value:g}"
+
+
+def _versus_control(agent: pd.Series, control: pd.Series) -> str:
+    """The agent's mean minus the control's, and whether it exceeds the spread over seeds."""
+    if agent["status"] == "not applicable":
+        return "-"
+    if agent["status"] != "ok" or control["status"] != "ok":
+        return "n/a: " + (agent["status"] if agent["status"] != "ok" else "no control run")
+    difference = agent["mean"] - control["mean"]
+    if min(agent["seeds"], control["seeds"]) < 2:
+        return f"{difference:+.3g}, one seed: no spread"
+    spread = agent["std"] + control["std"]
+    if difference > spread:
+        return f"{difference:+.3g} > spread {spread:.3g}: above"
+    return f"{difference:+.3g} ≤ spread {spread:.3g}: not above"
+
+
+def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
+    lines = ["", "## Against the random control", ""]
+    if published.CONTROL not in scope.controls:
+        return [*lines, "No random control in this profile."]
+    agents = [a for a in published.AGENTS if a in scope.agents]
+    lines += [
+        "Per env and metric (Table 2): each agent's mean minus the random control's, on the "
+        "same env, seeds and budget, and whether the agent is **above** the control by more "
+        "than the spread over seeds (the two standard deviations added). With one seed there "
+        "is no spread to compare, and the cell says so.",
+        "",
+        "| env | metric | " + " | ".join(published.AGENT_LABELS[a] for a in agents) + " |",
+        "|---|---|" + "---|" * len(agents),
+    ]
+    cells = table2.set_index(["env", "agent", "metric"])
+    for env in scope.envs:
+        for metric in published.TABLE2_METRICS:
+            control = cells.loc[(env, published.CONTROL, metric)]
+            verdicts = [_versus_control(cells.loc[(env, a, metric)], control) for a in agents]
+            lines.append(f"| {published.TABLE2_ENVS[env]} | {metric} | {' | '.join(verdicts)} |")
+    return lines
 
 
 def _frames(runs: pd.DataFrame, stage: str) -> str:
@@ -43,13 +84,16 @@ def render(
         f"**Scale: profile `{scope.profile}`.** {scope.scale}",
         "",
         f"- envs: {', '.join(scope.envs)}; agents: {', '.join(scope.agents)}; "
+        f"controls: {', '.join(scope.controls) or 'none'}; "
         f"seeds: {', '.join(map(str, scope.seeds))}",
         f"- frames per run: explore {_frames(runs, 'explore')}; adapt {_frames(runs, 'adapt')}; "
         f"dense {_frames(runs, 'dense')}",
         f"- finished runs: {len(runs)}",
         "",
         "The paper's numbers are means over 3 seeds of 2M-frame exploration runs; ours are mean ± "
-        "standard deviation over the seeds of this profile (n = seeds).",
+        "standard deviation over the seeds of this profile (n = seeds). "
+        f"{published.AGENT_LABELS[published.CONTROL]} is uniform random actions on the same "
+        "envs, seeds and budget; the paper has no such row (—).",
         "",
         "## Table 1: sparse rewards found during exploration (episodes)",
         "",
@@ -59,7 +103,8 @@ def render(
     for row in table1.itertuples():
         label = published.AGENT_LABELS[row.agent]
         lines.append(
-            f"| {label} | {row.column} | {_paper(row.paper)} | {_ours(pd.Series(row._asdict()))} |"
+            f"| {label} | {row.column} | {_paper(row.paper, row.agent)} | "
+            f"{_ours(pd.Series(row._asdict()))} |"
         )
     lines += [
         "",
@@ -72,7 +117,10 @@ def render(
         env = published.TABLE2_ENVS[row.env]
         label = published.AGENT_LABELS[row.agent]
         ours = _ours(pd.Series(row._asdict()))
-        lines.append(f"| {env} | {label} | {row.metric} | {_paper(row.paper)} | {ours} |")
+        lines.append(
+            f"| {env} | {label} | {row.metric} | {_paper(row.paper, row.agent)} | {ours} |"
+        )
+    lines += _against_control(scope, table2)
     lines += ["", "## Reconstructions: per-object masked error (MSE, inputs in [-0.5, 0.5])", ""]
     if recon.empty:
         lines.append("No reconstruction runs in this profile.")

@@ -1,4 +1,5 @@
-"""What a pipeline profile covers: the envs, agents and seeds whose cells a report expects."""
+"""What a pipeline profile covers: the envs, agents, controls and seeds whose cells a report
+expects."""
 
 from __future__ import annotations
 
@@ -14,11 +15,17 @@ class Scope:
     scale: str  # one line saying how this scale relates to the paper's
     envs: tuple[str, ...]
     agents: tuple[str, ...]
+    controls: tuple[str, ...]  # explore stage only
     seeds: tuple[int, ...]
     dense_envs: tuple[str, ...]
     dense_agents: tuple[str, ...]
     recon_envs: tuple[str, ...]
     env_notes: dict[str, str]  # why an env is not in the profile
+
+    @property
+    def explorers(self) -> tuple[str, ...]:
+        """Who runs the explore stage: the agents, then the controls."""
+        return (*self.agents, *self.controls)
 
     def missing_env(self, env: str) -> str:
         return self.env_notes.get(env, f"env not in the `{self.profile}` profile")
@@ -32,6 +39,7 @@ def load_scope(path: Path) -> Scope:
         scale=data["scale"],
         envs=tuple(data["envs"]),
         agents=tuple(data["agents"]),
+        controls=tuple(data["controls"]),
         seeds=tuple(data["seeds"]),
         dense_envs=tuple(data["dense"]["envs"]),
         dense_agents=tuple(data["dense"]["agents"]),

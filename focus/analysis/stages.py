@@ -6,13 +6,17 @@ from pathlib import Path
 
 import pandas as pd
 
-from focus.analysis import aggregate, figures, report, tables
+from focus.analysis import aggregate, figures, published, report, tables
 from focus.analysis.scope import Scope
 
 TABLE1_STEM = Path("tables") / "table1_sparse_found"
 TABLE2_STEM = Path("tables") / "table2_exploration"
 EXPLORATION_CURVE_METRICS = ("contact", "pos_disp", "ang_disp")
 DENSE_TASK_NAMES = {"rs_lift": "Lift Cube", "rs_stack": "Stack Cube", "ms_faucet": "Turn Faucet"}
+CONTROL_NOTE = (
+    f"{published.AGENT_LABELS[published.CONTROL]}: uniform random actions on the same envs, "
+    "seeds and budget, not in the paper."
+)
 
 
 def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
@@ -51,14 +55,15 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
         tables.table1_layout(t1),
         out / TABLE1_STEM,
         f"Table 1: sparse rewards found during exploration, mean ± std over seeds "
-        f"(profile {scope.profile}).",
+        f"(profile {scope.profile}). {CONTROL_NOTE}",
     )
     t2 = tables.table2(metrics, scope)
     tables.write_table(
         t2,
         tables.table2_layout(t2),
         out / TABLE2_STEM,
-        f"Table 2: exploration metrics, mean ± std over seeds (profile {scope.profile}).",
+        f"Table 2: exploration metrics, mean ± std over seeds (profile {scope.profile}). "
+        f"{CONTROL_NOTE}",
     )
 
 

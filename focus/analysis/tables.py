@@ -1,5 +1,6 @@
 """Tables 1 and 2 in the paper's layout (agents x tasks; envs x agents x metrics), each as
-CSV (tidy, with the paper's number beside ours), Markdown and LaTeX."""
+CSV (tidy, with the paper's number beside ours), Markdown and LaTeX. The random control is
+one more row, with no paper number."""
 
 from __future__ import annotations
 
@@ -33,14 +34,14 @@ def table1(found: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     """Tidy Table 1: agent, env, task, column, mean, std, seeds, paper, status."""
     stats = over_seeds(found, ["env", "task", "agent"], ["found"]) if not found.empty else found
     rows = []
-    for agent in published.AGENTS:
+    for agent in published.ROWS:
         for (env, task), column in published.TABLE1_TASKS.items():
             row = {"agent": agent, "env": env, "task": task, "column": column}
             row["paper"] = published.table1(agent, env, task)
             hit = _lookup(stats, env=env, task=task, agent=agent)
             if env not in scope.envs:
                 status, mean, std, seeds = scope.missing_env(env), math.nan, math.nan, 0
-            elif agent not in scope.agents:
+            elif agent not in scope.explorers:
                 status, mean, std, seeds = "agent not in profile", math.nan, math.nan, 0
             elif hit is None:
                 status, mean, std, seeds = "no finished run", math.nan, math.nan, 0
@@ -57,18 +58,18 @@ def table2(metrics: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     stats = over_seeds(metrics, ["env", "agent"], values) if not metrics.empty else metrics
     rows = []
     for env in published.TABLE2_ENVS:
-        for agent in published.AGENTS:
+        for agent in published.ROWS:
             hit = _lookup(stats, env=env, agent=agent)
             for metric in values:
                 paper = published.table2(env, agent, metric)
                 row = {"env": env, "agent": agent, "metric": metric, "paper": paper}
                 mean = std = math.nan
                 seeds = 0
-                if math.isnan(paper) and env == "ms_faucet":
+                if not published.applicable(env, metric):
                     status = "not applicable"
                 elif env not in scope.envs:
                     status = scope.missing_env(env)
-                elif agent not in scope.agents:
+                elif agent not in scope.explorers:
                     status = "agent not in profile"
                 elif hit is None:
                     status = "no finished run"
@@ -90,7 +91,7 @@ def table1_layout(tidy: pd.DataFrame) -> pd.DataFrame:
     """Agents x tasks, 'mean ± std' (ours)."""
     layout = tidy.assign(cell=tidy.apply(_display, axis=1))
     wide = layout.pivot(index="agent", columns="column", values="cell")
-    wide = wide.loc[list(published.AGENTS), list(published.TABLE1_TASKS.values())]
+    wide = wide.loc[list(published.ROWS), list(published.TABLE1_TASKS.values())]
     wide.index = [published.AGENT_LABELS[a] for a in wide.index]
     wide.index.name = "agent"
     return wide
@@ -100,7 +101,7 @@ def table2_layout(tidy: pd.DataFrame) -> pd.DataFrame:
     """(env, agent) x metrics, 'mean ± std' (ours)."""
     layout = tidy.assign(cell=tidy.apply(_display, axis=1))
     wide = layout.pivot(index=["env", "agent"], columns="metric", values="cell")
-    order = [(e, a) for e in published.TABLE2_ENVS for a in published.AGENTS]
+    order = [(e, a) for e in published.TABLE2_ENVS for a in published.ROWS]
     wide = wide.loc[order, list(published.TABLE2_METRICS)]
     wide.index = pd.MultiIndex.from_tuples(
         [(published.TABLE2_ENVS[e], published.AGENT_LABELS[a]) for e, a in wide.index],
