@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -127,6 +128,11 @@ def _add_training(sub, stage: str, help_text: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="focus", description=__doc__)
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="keep the simulators' INFO and WARNING messages (same as FOCUS_VERBOSE=1)",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     check = sub.add_parser("check-env", help="env data check: shapes, masks, speed; writes a card")
@@ -169,6 +175,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.verbose:
+        from focus.envs.simlogs import VERBOSE_ENV
+
+        os.environ[VERBOSE_ENV] = "1"
     try:
         args.run(args)
     except FocusError as err:

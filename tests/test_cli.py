@@ -48,6 +48,24 @@ def test_check_env_writes_card(name, tmp_path):
     assert set(card["versions"]) in ({"robosuite", "mujoco"}, {"mani_skill", "sapien"})
 
 
+@pytest.mark.slow
+def test_simulator_messages_only_with_verbose(tmp_path):
+    """An exploration job's log (stdout and stderr) holds its progress lines and, unless asked
+    for, none of robosuite's INFO or WARNING messages."""
+    job = ["explore", "--env", "rs_lift", "--agent", "random", "--profile", "ci"]
+    job += ["--set", "explore.frames=50"]
+    quiet = _focus(*job, "--run-dir", str(tmp_path / "quiet"), env={"FOCUS_VERBOSE": ""})
+    verbose = _focus("--verbose", *job, "--run-dir", str(tmp_path / "verbose"))
+    for result in (quiet, verbose):
+        assert result.returncode == 0, result.stderr[-2000:]
+        assert "explore rs_lift random seed0 50/50 frames" in result.stderr
+    log = quiet.stdout + quiet.stderr
+    assert "[robosuite WARNING]" not in log and "[robosuite INFO]" not in log
+    log = verbose.stdout + verbose.stderr
+    assert "[robosuite WARNING] No private macro file found!" in log
+    assert "[robosuite INFO] Loading controller configuration" in log
+
+
 def test_robosuite_env_does_not_import_maniskill():
     code = (
         "import sys; from focus.envs import make_env; e = make_env('rs_lift', episode_steps=2);"

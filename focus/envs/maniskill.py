@@ -16,7 +16,9 @@ from focus.envs.assets import check_assets
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
 from focus.envs.config import EnvConfig
 from focus.envs.faucet_reward import FaucetReward, min_distance, transform
+from focus.envs.simlogs import quiet_logger
 
+quiet_logger("mani_skill ")  # sic: ManiSkill's logger name ends with a space
 _IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
 _MM_PER_M = 1000.0
 _REGISTERED: dict[str, type] = {}

@@ -13,9 +13,11 @@ import numpy as np
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
 from focus.envs.config import EnvConfig
 from focus.envs.gl import select_mujoco_gl
+from focus.envs.simlogs import quiet_logger
 
 _GL_BACKEND = "egl"
 select_mujoco_gl(_GL_BACKEND)
+quiet_logger("robosuite_logs")
 
 import mujoco  # noqa: E402
 import robosuite  # noqa: E402
