@@ -132,7 +132,10 @@ def load_agent_config(
     name: str, preset: str = "paper", overrides: dict[str, Any] | None = None
 ) -> AgentConfig:
     if name not in AGENT_NAMES:
-        raise ConfigError(f"unknown agent '{name}'; valid agents: {', '.join(AGENT_NAMES)}")
+        raise ConfigError(
+            f"unknown agent '{name}'; valid agents: {', '.join(AGENT_NAMES)} "
+            f"(and `{CONTROL}`, the explore stage's control, which has no config)"
+        )
     if preset not in PRESETS:
         raise ConfigError(f"unknown size preset '{preset}'; valid presets: {', '.join(PRESETS)}")
     data = read_yaml(AGENTS_DIR / "base.yaml")
