@@ -171,11 +171,11 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     assert "| Red cube | Random (our control) | contact | — | 0.10 ± 0.07 (n=2) |" in report
     assert "| Random (our control) | RedCube Push | — | 0.00 ± 0.00 (n=2) |" in report
     assert (
-        "| Red cube | contact | +0.1 > spread 0.0707: above | +0.05 ≤ spread 0.141: not above |"
+        "| Red cube | contact | +0.100 > spread 0.071: above | +0.050 ≤ spread 0.141: not above |"
         in report
     )
     assert (
-        "| Red cube | pos_disp | +0.2 > spread 0.141: above | +0.1 ≤ spread 0.283: not above |"
+        "| Red cube | pos_disp | +0.200 > spread 0.141: above | +0.100 ≤ spread 0.283: not above |"
         in report
     )
     # One seed each: no spread to compare.
@@ -187,5 +187,6 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     stages.run_figures(one / "results", scope, one / "reports")
     report = stages.run_report(one / "results", scope, one / "reports").read_text()
     assert (
-        "| Red cube | contact | +0.15, one seed: no spread | +0.05, one seed: no spread |" in report
+        "| Red cube | contact | +0.150, one seed: no spread | +0.050, one seed: no spread |"
+        in report
     )

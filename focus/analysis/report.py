@@ -34,11 +34,11 @@ def _versus_control(agent: pd.Series, control: pd.Series) -> str:
         return "n/a: " + (agent["status"] if agent["status"] != "ok" else "no control run")
     difference = agent["mean"] - control["mean"]
     if min(agent["seeds"], control["seeds"]) < 2:
-        return f"{difference:+.3g}, one seed: no spread"
+        return f"{difference:+.3f}, one seed: no spread"
     spread = agent["std"] + control["std"]
     if difference > spread:
-        return f"{difference:+.3g} > spread {spread:.3g}: above"
-    return f"{difference:+.3g} ≤ spread {spread:.3g}: not above"
+        return f"{difference:+.3f} > spread {spread:.3f}: above"
+    return f"{difference:+.3f} ≤ spread {spread:.3f}: not above"
 
 
 def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
