@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -145,7 +146,12 @@ def _analysis(args: argparse.Namespace) -> None:
 def _add_training(sub, stage: str, help_text: str) -> None:
     parser = sub.add_parser(stage, help=help_text)
     parser.add_argument("--env", required=True)
-    parser.add_argument("--agent", required=True, choices=["focus", "dreamer", "p2e", "apt"])
+    parser.add_argument(
+        "--agent",
+        required=True,
+        help="an agent of config/agents/ (focus.agents.config.AGENT_NAMES)"
+        + ("; or `random`, the uniform-action control" if stage == "explore" else ""),
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
     parser.add_argument("--run-dir", required=True, help="output; rerunning resumes it")
@@ -159,6 +165,11 @@ def _add_training(sub, stage: str, help_text: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="focus", description=__doc__)
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="keep the simulators' INFO and WARNING messages (same as FOCUS_VERBOSE=1)",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     check = sub.add_parser("check-env", help="env data check: shapes, masks, speed; writes a card")
@@ -221,6 +232,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.verbose:
+        from focus.envs.simlogs import VERBOSE_ENV
+
+        os.environ[VERBOSE_ENV] = "1"
     try:
         args.run(args)
     except FocusError as err:
