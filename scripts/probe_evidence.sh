@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Regenerates docs/evidence/: the world-model probe of rs_lift and rs_stack at the budget of
-# issue 10's search (quick profile's data and `small` models, 42 training episodes, 3000
-# updates), both envs side by side, one thread each. About 1 h on 2 CPU cores.
+# issue 10's search (quick profile's data and `small` models, 42 training episodes, 5000
+# updates), both envs side by side, one thread each. About 1 h 10 min on 2 CPU cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+export PATH="$PWD/.venv/bin:$PATH"
 RESULTS=${RESULTS:-results/evidence}
-BUDGET=(--set probe.train_episodes=42 --set probe.updates=3000 --set probe.eval_every=500)
+mkdir -p "$RESULTS"
+BUDGET=(--set probe.train_episodes=42 --set probe.updates=5000 --set probe.eval_every=500)
 for env in rs_lift rs_stack; do
     (
         export OMP_NUM_THREADS=1

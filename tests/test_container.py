@@ -154,7 +154,7 @@ def _dry_run(bin_dir: Path, *args: str) -> subprocess.CompletedProcess:
 def test_slurm_profile_plans_the_paper_run(orchestrator):
     result = _dry_run(orchestrator, "--profile", "workflow/profiles/slurm")
     assert result.returncode == 0, result.stderr[-3000:]
-    assert re.search(r"^explore\s+60$", result.stdout, re.MULTILINE), result.stdout[-2000:]
+    assert re.search(r"^explore\s+75$", result.stdout, re.MULTILINE), result.stdout[-2000:]
     assert re.search(r"^adapt\s+84$", result.stdout, re.MULTILINE)
 
 
