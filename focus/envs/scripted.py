@@ -31,6 +31,12 @@ class _Waypoints:
     tolerance: float
     _phase: str
 
+    @staticmethod
+    def _positions(info: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """The (first) object's and the gripper's positions."""
+        obj = np.asarray(info["object_pos"][0], dtype=np.float64)
+        return obj, np.asarray(info["gripper_pos"], dtype=np.float64)
+
     def _reach(self, target: np.ndarray, gripper: np.ndarray, grip: float, then: str) -> np.ndarray:
         if np.linalg.norm(target - gripper) < self.tolerance:
             self._phase = then
@@ -48,8 +54,7 @@ class Reach(_Waypoints):
         self._phase = "hover"
 
     def __call__(self, info: Mapping[str, Any]) -> np.ndarray:
-        obj = np.asarray(info["object_pos"][0], dtype=np.float64)
-        grip = np.asarray(info["gripper_pos"], dtype=np.float64)
+        obj, grip = self._positions(info)
         if self._phase == "hover":
             return self._reach(obj + _up(self.hover), grip, OPEN, then="touch")
         if self._phase == "touch":
@@ -79,8 +84,7 @@ class GraspLift(_Waypoints):
         self._start: np.ndarray | None = None
 
     def __call__(self, info: Mapping[str, Any]) -> np.ndarray:
-        obj = np.asarray(info["object_pos"][0], dtype=np.float64)
-        grip = np.asarray(info["gripper_pos"], dtype=np.float64)
+        obj, grip = self._positions(info)
         if self._start is None:
             self._start = obj.copy()
         if self._phase == "hover":
@@ -121,8 +125,7 @@ class Push(_Waypoints):
         self._phase = "hover"
 
     def __call__(self, info: Mapping[str, Any]) -> np.ndarray:
-        obj = np.asarray(info["object_pos"][0], dtype=np.float64)
-        grip = np.asarray(info["gripper_pos"], dtype=np.float64)
+        obj, grip = self._positions(info)
         behind = obj - self.offset * self.direction
         if self._phase == "hover":
             return self._reach(behind + _up(self.hover), grip, CLOSE, then="descend")

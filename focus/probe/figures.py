@@ -92,6 +92,13 @@ def _centre(segmentation: np.ndarray, obj: int, fallback: tuple[int, int]) -> tu
     return (int(rows.mean()), int(cols.mean())) if rows.size else fallback
 
 
+def showcase(heldout: dict[str, np.ndarray], objects: int, columns: int) -> tuple[int, np.ndarray]:
+    """The held-out episode in which the objects move most, and `columns` frames of it."""
+    motion = sum(heldout[f"disp_{i}"].max(1) for i in range(objects))
+    length = heldout["rgb"].shape[1]
+    return int(np.argmax(motion)), np.linspace(0, length - 1, min(columns, length)).astype(int)
+
+
 def write_grid(
     heldout: dict[str, np.ndarray],
     predictions: dict[str, Prediction],
@@ -103,10 +110,7 @@ def write_grid(
 ) -> None:
     """The held-out episode in which the objects move most: truth, true segmentation, FOCUS
     (combined image, masks), Dreamer, then crops around each object (truth, FOCUS, Dreamer)."""
-    motion = sum(heldout[f"disp_{i}"].max(1) for i in range(len(names)))
-    e = int(np.argmax(motion))
-    length = heldout["rgb"].shape[1]
-    picks = np.linspace(0, length - 1, min(columns, length)).astype(int)
+    e, picks = showcase(heldout, len(names), columns)
     focus, dreamer = predictions["focus"], predictions["dreamer"]
     assert focus.masks is not None
     seg = heldout["segmentation"][e]

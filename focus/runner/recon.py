@@ -12,7 +12,6 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from focus.agents import make_agent
@@ -21,7 +20,7 @@ from focus.agents.config import AgentConfig
 from focus.config import build
 from focus.errors import FocusError
 from focus.probe.dataset import load_split
-from focus.probe.figures import overlay, to_rgb
+from focus.probe.figures import overlay, showcase, to_rgb
 from focus.probe.train import (
     frame_splits,
     model_images,
@@ -95,10 +94,7 @@ def write_recon(
         writer = csv.DictWriter(f, RECON_FIELDS)
         writer.writeheader()
         writer.writerows(records)
-    motion = sum(heldout[f"disp_{i}"].max(1) for i in range(len(names)))
-    e = int(np.argmax(motion))
-    length = heldout["rgb"].shape[1]
-    picks = np.linspace(0, length - 1, min(columns, length)).astype(int)
+    e, picks = showcase(heldout, len(names), columns)
     focus, dreamer = predictions["focus"], predictions["dreamer"]
     assert focus.masks is not None
     fig, axes = plt.subplots(3, len(picks), figsize=(1.4 * len(picks), 4.6), squeeze=False)
