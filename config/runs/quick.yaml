@@ -17,6 +17,6 @@ env_overrides: {}
 # World-model probe: scripted interaction episodes, FOCUS and Dreamer world models trained on
 # identical batches, scored on held-out episodes. A few minutes per env, to fit `make
 # reproduce`; far too few updates for the masks to learn motion (docs/evidence/ has more).
-probe: {preset: small, train_episodes: 28, heldout_episodes: 14, episode_steps: 60,
-        action_noise: 0.2, updates: 400, eval_every: 200, context: 5,
+probe: {preset: small, train_episodes: 14, heldout_episodes: 14, episode_steps: 60,
+        action_noise: 0.2, updates: 300, eval_every: 150, context: 5,
         moved_distance: 0.02, moved_angle: 0.2}
