@@ -1,5 +1,5 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
-rotation of objects left at rest after a known turn."""
+rotation of objects left at rest after a known turn; measure the gripper's response."""
 
 from __future__ import annotations
 
@@ -15,6 +15,8 @@ from focus.envs.metrics import EpisodeMetrics, rotation_angle
 from focus.envs.scripted import still
 
 YAW = 0.6  # rad about the vertical
+# The Panda's fingers (both simulators) span 0 to 0.08 m; these bound closed and open.
+CLOSED_BELOW, OPEN_ABOVE = 0.01, 0.07
 
 
 def run_episode(
@@ -52,3 +54,17 @@ def still_rotation_after_yaw(
     return np.array(
         [rotation_angle(a["object_quat"], b["object_quat"]).sum() for a, b in pairwise(infos)]
     )
+
+
+def openings_after_gripper(
+    env: ObjectCentricEnv, opening: Callable[[], float], steps: int = 10
+) -> tuple[float, float]:
+    """Finger opening (m, read by `opening`) after the gripper action is held at +1 for
+    `steps` agent steps from reset, then after it is held at -1 for as many more."""
+    env.reset(seed=0)
+    result = []
+    for grip in (1.0, -1.0):
+        for _ in range(steps):
+            env.step(np.array([0.0, 0.0, 0.0, grip], dtype=np.float32))
+        result.append(opening())
+    return result[0], result[1]

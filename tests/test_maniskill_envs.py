@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 import torch
-from helpers import YAW, run_episode, still_rotation_after_yaw
+from helpers import (
+    CLOSED_BELOW,
+    OPEN_ABOVE,
+    YAW,
+    openings_after_gripper,
+    run_episode,
+    still_rotation_after_yaw,
+)
 from mani_skill.utils.structs.pose import Pose
 
 from focus.envs import make_env
@@ -34,6 +41,25 @@ def test_make_reset_step_full_observations(name):
         assert set(info["sparse"]) == set(env.tasks)
     finally:
         env.close()
+
+
+def test_gripper_closes_at_plus_one_and_opens_at_minus_one():
+    """The env's gripper convention in ManiSkill, whose own action opens at +1: +1 closes the
+    fingers, -1 opens them."""
+    env = make_env("ms_banana")
+    robot = env.backend._env.agent.robot
+    names = [joint.name for joint in robot.get_active_joints()]
+    fingers = [names.index(f"panda_finger_joint{i}") for i in (1, 2)]
+
+    def opening() -> float:
+        return float(robot.get_qpos()[0, fingers].sum())
+
+    try:
+        closed, opened = openings_after_gripper(env, opening)
+    finally:
+        env.close()
+    assert closed < CLOSED_BELOW, closed
+    assert opened > OPEN_ABOVE, opened
 
 
 def test_still_robot_leaves_faucet_and_banana_alone():

@@ -5,7 +5,14 @@ import sys
 
 import numpy as np
 import pytest
-from helpers import YAW, run_episode, still_rotation_after_yaw
+from helpers import (
+    CLOSED_BELOW,
+    OPEN_ABOVE,
+    YAW,
+    openings_after_gripper,
+    run_episode,
+    still_rotation_after_yaw,
+)
 
 from focus.envs import make_env
 from focus.envs.scripted import GraspLift, Push, still
@@ -54,6 +61,18 @@ def test_same_seed_same_observations(lift_env):
     b, _ = lift_env.reset(seed=3)
     np.testing.assert_array_equal(a["proprio"], b["proprio"])
     np.testing.assert_array_equal(a["rgb"], b["rgb"])
+
+
+def test_gripper_closes_at_plus_one_and_opens_at_minus_one(lift_env):
+    """The env's gripper convention in robosuite: +1 closes the fingers, -1 opens them."""
+
+    def opening() -> float:
+        left, right = lift_env.backend._last_obs["robot0_gripper_qpos"]  # finger joints
+        return float(left - right)
+
+    closed, opened = openings_after_gripper(lift_env, opening)
+    assert closed < CLOSED_BELOW, closed
+    assert opened > OPEN_ABOVE, opened
 
 
 def test_grasp_and_lift_red_cube(lift_env):

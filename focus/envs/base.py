@@ -14,7 +14,7 @@ from focus.envs.config import EnvConfig
 from focus.envs.tasks import area_flags, sparse_rewards
 from focus.errors import InvalidActionError
 
-ACTION_DIM = 4  # end-effector position deltas (x, y, z) + gripper
+ACTION_DIM = 4  # end-effector position deltas (x, y, z) + gripper (+1 closes, -1 opens)
 
 
 @dataclass
@@ -72,7 +72,9 @@ class SimBackend(ABC):
 
 
 class ObjectCentricEnv(gym.Env):
-    """Gymnasium env with the observation dict of SPEC section 2 and a 4-D action in [-1, 1].
+    """Gymnasium env with the observation dict of SPEC section 2 and a 4-D action in [-1, 1]:
+    end-effector position deltas (dx, dy, dz) and the gripper, +1 closing and -1 opening it in
+    every simulator (robosuite's convention; the ManiSkill backend flips its sign).
 
     One agent step = `action_repeat` simulator frames with rewards summed; observations are
     rendered once per agent step. Episodes end by truncation after `episode_steps` agent steps.

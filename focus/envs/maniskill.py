@@ -21,6 +21,8 @@ from focus.envs.simlogs import quiet_logger
 quiet_logger("mani_skill ")  # sic: ManiSkill's logger name ends with a space
 _IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
 _MM_PER_M = 1000.0
+# ManiSkill's Panda gripper opens at +1 and closes at -1; the env layer closes at +1.
+_GRIPPER_FLIP = np.array([1.0, 1.0, 1.0, -1.0])
 _REGISTERED: dict[str, type] = {}
 
 
@@ -224,7 +226,9 @@ class ManiSkillBackend(SimBackend):
 
     def frame(self, action: np.ndarray) -> Frame:
         env = self._env
-        act = self._torch.as_tensor(action, dtype=self._torch.float32, device=env.device)
+        act = self._torch.as_tensor(
+            action * _GRIPPER_FLIP, dtype=self._torch.float32, device=env.device
+        )
         act = env._step_action(act)
         env._elapsed_steps += 1
         self._info = env.get_info()
