@@ -2,7 +2,7 @@
 interaction dataset, scored on its held-out episodes at regular points during training.
 
 Only the world models train (no actor-critic). Both see the very same batch at each update
-(one sampler, one seed); `train.csv` logs a digest of what each model received. Scores go to
+(one sampler, one seed); `train_<model>.csv` logs a digest of what each model received. Scores go to
 `metrics.csv` as they are computed, one tidy row per (updates, model, mode, split, object,
 metric); the baselines are scored once (updates 0, mode `none`).
 """
