@@ -86,7 +86,11 @@ class WorldModel(nn.Module):
     def observe(self, batch: dict[str, torch.Tensor]) -> tuple[State, State, torch.Tensor]:
         """Posterior and prior states (B, T, ...) of a batch (keys as in `loss`) and its
         embedding."""
-        image = self.image(batch["rgb"], batch["depth"])
+        return self._observe(self.image(batch["rgb"], batch["depth"]), batch)
+
+    def _observe(
+        self, image: torch.Tensor, batch: dict[str, torch.Tensor]
+    ) -> tuple[State, State, torch.Tensor]:
         embed = self.encode(image, batch["proprio"])
         start = self.rssm.initial(embed.shape[0], embed.device)
         post, prior = self.rssm.observe(embed, batch["action"], batch["is_first"], start)
@@ -124,7 +128,7 @@ class WorldModel(nn.Module):
         is_first (B,T)."""
         cfg = self.cfg.loss
         image = self.image(batch["rgb"], batch["depth"])
-        post, prior, embed = self.observe(batch)
+        post, prior, embed = self._observe(image, batch)
         feature = post.feature()
         kl = kl_loss(post, prior, cfg.kl_rep, cfg.kl_dyn, cfg.free_nats)
         proprio = unit_gaussian_nll(self.proprio_head(feature), batch["proprio"], 1).mean()
