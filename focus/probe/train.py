@@ -37,8 +37,7 @@ _MODEL_KEYS = ("rgb", "depth", "segmentation", "proprio", "action", "reward", "i
 
 @dataclass
 class Prediction:
-    image: np.ndarray  # (E, T, 4, H, W)
-    target: np.ndarray  # (E, T, 4, H, W) the observation in the model's space
+    image: np.ndarray  # (E, T, 4, H, W), in the model's image space (`model_images`)
     masks: np.ndarray | None  # FOCUS: (E, T, S, H, W)
     slots: np.ndarray | None  # FOCUS: (E, T, S, 4, H, W)
 
@@ -62,13 +61,12 @@ def predict(agent: Agent, episodes: dict[str, np.ndarray], context: int | None) 
     """Reconstructions of whole episodes: posterior (`context` None) or open-loop, seeing the
     first `context` frames and then only the recorded actions."""
     wm = agent.wm
-    parts: dict[str, list[np.ndarray]] = {"image": [], "target": [], "masks": [], "slots": []}
+    parts: dict[str, list[np.ndarray]] = {"image": [], "masks": [], "slots": []}
     for e in range(episodes["rgb"].shape[0]):
         batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in _MODEL_KEYS})
         with agent.autocast():
             states = wm.observe(batch)[0] if context is None else wm.open_loop(batch, context)
             rec = wm.reconstruct(states.feature())
-        parts["target"].append(wm.image(batch["rgb"], batch["depth"])[0].float().cpu().numpy())
         parts["image"].append(rec.image[0].float().cpu().numpy())
         if rec.masks is not None and rec.slots is not None:
             parts["masks"].append(rec.masks[0].float().cpu().numpy())
@@ -119,19 +117,23 @@ def _mask_rows(probs, truth, splits, names, with_ce=True) -> list[tuple[str, str
 
 
 def score_models(
-    predictions: dict[str, Prediction], truth: np.ndarray, splits: dict, names: list[str]
+    predictions: dict[str, Prediction],
+    target: np.ndarray,
+    truth: np.ndarray,
+    splits: dict,
+    names: list[str],
 ) -> list[tuple[str, str, str, str, float, int]]:
     """(model, split, object, metric, value, frames) for FOCUS (combined image and masks),
     FOCUS's own slot of each object (`focus_slot`) and Dreamer."""
     rows = []
     for model, pred in predictions.items():
-        rows += [(model, *r) for r in _image_rows(pred.image, pred.target, truth, splits, names)]
+        rows += [(model, *r) for r in _image_rows(pred.image, target, truth, splits, names)]
         if pred.masks is not None and pred.slots is not None:
             rows += [(model, *r) for r in _mask_rows(pred.masks, truth, splits, names)]
             for i, name in enumerate(names):
                 own = {s: [sel[i]] for s, sel in splits.items()}
                 for split, _, metric, value, count in _image_rows(
-                    pred.slots[:, :, i], pred.target, truth, own, [name]
+                    pred.slots[:, :, i], target, truth, own, [name]
                 ):
                     rows.append(("focus_slot", split, name, metric, value, count))
     return rows
@@ -238,7 +240,9 @@ def run_probe(
                     losses = {k: float(v.detach()) for k, v in values.items()}
                     logs[model].write({"update": update, "batch": digest, **losses})
             if update % probe.eval_every == 0 or update == probe.updates:
-                _evaluate(agents, heldout, truth, splits, names, probe, env_name, update, scores)
+                _evaluate(
+                    agents, heldout, target, truth, splits, names, probe, env_name, update, scores
+                )
             if update % max(probe.updates // 50, 1) == 0 or update == probe.updates:
                 progress.update(update, None)
     finally:
@@ -274,10 +278,12 @@ def _row(env, updates, model, mode, split, obj, metric, value, count) -> dict[st
     )
 
 
-def _evaluate(agents, heldout, truth, splits, names, probe, env_name, update, scores) -> None:
+def _evaluate(
+    agents, heldout, target, truth, splits, names, probe, env_name, update, scores
+) -> None:
     for mode, context in (("posterior", None), ("open_loop", probe.context)):
         predictions = {m: predict(a, heldout, context) for m, a in agents.items()}
         for model, split, obj, metric, value, count in score_models(
-            predictions, truth, splits, names
+            predictions, target, truth, splits, names
         ):
             scores.write(_row(env_name, update, model, mode, split, obj, metric, value, count))

@@ -81,8 +81,8 @@ def write_recon(
         predictions[label] = predict(agent, heldout, None)
     truth = heldout["segmentation"]
     splits = frame_splits(heldout, len(names), probe)
-    rows = score_models(predictions, truth, splits, names)
-    target = predictions["dreamer"].target
+    target = model_images(agent, heldout)
+    rows = score_models(predictions, target, truth, splits, names)
     rows += score_mean_image(model_images(agent, train), target, truth, splits, names)
     records = [
         dict(zip(RECON_FIELDS, (env_name, *row), strict=True))
