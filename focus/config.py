@@ -1,17 +1,19 @@
 """Typed configuration: YAML blocks merged over a base, then built into frozen dataclasses.
 
-Every key is checked: an unknown key, a missing key or a value of the wrong type raises a
-`ConfigError` that names it (dotted path).
+Every key is checked: an unknown key, a missing key, a value of the wrong type or outside its
+range (`Bounds`, attached with `typing.Annotated`) raises a `ConfigError` that names it (dotted
+path). Floats must be finite.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 import types
 import typing
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 import yaml
 
@@ -20,6 +22,33 @@ from focus.errors import ConfigError
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
 
 T = TypeVar("T")
+
+
+@dataclasses.dataclass(frozen=True)
+class Bounds:
+    """The range of a config number: `low <= value <= high`; `low` excluded when `open_low`."""
+
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+
+    def check(self, value: float, where: str) -> None:
+        below = self.low is not None and (value <= self.low if self.open_low else value < self.low)
+        above = self.high is not None and value > self.high
+        if below or above:
+            raise ConfigError(f"config key '{where}' must be {self.describe()}, got {value!r}")
+
+    def describe(self) -> str:
+        low = "" if self.low is None else f"{'>' if self.open_low else '>='} {self.low:g}"
+        high = "" if self.high is None else f"<= {self.high:g}"
+        return " and ".join(part for part in (low, high) if part)
+
+
+PositiveInt = Annotated[int, Bounds(low=1)]
+NonNegativeInt = Annotated[int, Bounds(low=0)]
+PositiveFloat = Annotated[float, Bounds(low=0.0, open_low=True)]
+NonNegativeFloat = Annotated[float, Bounds(low=0.0)]
+UnitFloat = Annotated[float, Bounds(low=0.0, high=1.0)]  # a fraction or probability
 
 
 def read_yaml(path: Path) -> dict[str, Any]:
@@ -47,6 +76,12 @@ def merge(base: dict[str, Any], overrides: dict[str, Any], where: str = "") -> d
 
 def _coerce(kind: Any, value: Any, where: str) -> Any:
     origin = typing.get_origin(kind)
+    if origin is Annotated:
+        base, *extras = typing.get_args(kind)
+        result = _coerce(base, value, where)
+        for bounds in extras:
+            bounds.check(result, where)
+        return result
     if dataclasses.is_dataclass(kind):
         return build(kind, value, where)
     if origin is tuple:
@@ -77,6 +112,8 @@ def _coerce(kind: Any, value: Any, where: str) -> Any:
             )
         return value
     if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise ConfigError(f"config key '{where}' must be a finite number, got {value!r}")
         return float(value)
     if kind is type(None) and value is None:
         return None
@@ -90,15 +127,16 @@ def build(cls: type[T], data: Any, where: str = "") -> T:
     """Builds dataclass `cls` from a mapping, strictly."""
     if not isinstance(data, dict):
         raise ConfigError(f"config key '{where or cls.__name__}' must be a mapping")
-    hints = typing.get_type_hints(cls)
+    hints = typing.get_type_hints(cls, include_extras=True)
     names = {f.name for f in dataclasses.fields(cls)}
+    prefix = f"{where}." if where else ""
     unknown = set(data) - names
     if unknown:
-        raise ConfigError(f"unknown config key(s) {sorted(f'{where}{k}' for k in unknown)}")
+        raise ConfigError(f"unknown config key(s) {sorted(f'{prefix}{k}' for k in unknown)}")
     missing = names - set(data)
     if missing:
-        raise ConfigError(f"missing config key(s) {sorted(f'{where}{k}' for k in missing)}")
-    values = {name: _coerce(hints[name], data[name], f"{where}{name}") for name in names}
+        raise ConfigError(f"missing config key(s) {sorted(f'{prefix}{k}' for k in missing)}")
+    values = {name: _coerce(hints[name], data[name], f"{prefix}{name}") for name in names}
     return cls(**values)
 
 

@@ -44,10 +44,10 @@ def test_overrides_apply_and_unknown_keys_fail():
     [
         ({"preset": "huge"}, "probe.preset must be one of paper, medium, small"),
         ({"context": 16}, "probe.context must lie in 1..episode_steps-1"),
-        ({"updates": 0}, "probe.updates must be positive"),
+        ({"updates": 0}, "'probe.updates' must be >= 1, got 0"),
         ({"eval_every": 7}, "probe.eval_every must not exceed updates"),
-        ({"action_noise": -0.1}, r"probe.action_noise must lie in \[0, 1\]"),
-        ({"moved_angle": 0.0}, "probe.moved thresholds must be positive"),
+        ({"action_noise": -0.1}, "'probe.action_noise' must be >= 0 and <= 1, got -0.1"),
+        ({"moved_angle": 0.0}, "'probe.moved_angle' must be > 0, got 0.0"),
     ],
 )
 def test_probe_settings_are_range_checked(override, message):
@@ -55,3 +55,44 @@ def test_probe_settings_are_range_checked(override, message):
 
     with pytest.raises(ConfigError, match=message):
         load_run_config("ci", {"probe": override})
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"train_every": 0}, "'train_every' must be >= 1, got 0"),
+        ({"checkpoint_every": 0}, "'checkpoint_every' must be >= 1, got 0"),
+        ({"eval_episodes": 0}, "'eval_episodes' must be >= 1, got 0"),
+        ({"explore": {"frames": 0}}, "'explore.frames' must be >= 1, got 0"),
+        ({"seed_frames": -5}, "'seed_frames' must be >= 0, got -5"),
+        ({"milestones": [200, -1]}, r"'milestones\[1\]' must be >= 1, got -1"),
+        ({"agent_preset": "huge"}, "'agent_preset' must be one of paper, medium, small"),
+        ({"train_every": 2.5}, "'train_every' must be int, got 2.5"),
+    ],
+)
+def test_run_settings_are_range_checked(override, message):
+    from focus.runner.config import load_run_config
+
+    with pytest.raises(ConfigError, match=message):
+        load_run_config("ci", override)
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ({"model_opt": {"lr": -1e-3}}, "'model_opt.lr' must be > 0, got -0.001"),
+        ({"ac": {"actor_opt": {"lr": float("nan")}}}, "'ac.actor_opt.lr' must be a finite"),
+        ({"batch_size": 0}, "'batch_size' must be >= 1, got 0"),
+        ({"batch_length": 1}, "'batch_length' must be >= 2, got 1"),
+        ({"ac": {"discount": 1.5}}, "'ac.discount' must be > 0 and <= 1, got 1.5"),
+        ({"ac": {"min_std": 2.0}}, "'ac.min_std' .* exceeds 'ac.max_std'"),
+        ({"exploration": {"k": 0}}, "'exploration.k' must be >= 1, got 0"),
+        ({"device": "gpu"}, "'device' must be auto, cpu, cuda or cuda:N"),
+        ({"rssm": {"deter": "big"}}, "'rssm.deter' must be int, got 'big'"),
+    ],
+)
+def test_agent_hyperparameters_are_range_checked(override, message):
+    from focus.agents import load_agent_config
+
+    with pytest.raises(ConfigError, match=message):
+        load_agent_config("focus", "small", override)

@@ -6,10 +6,22 @@ overrides. The paper's values are the defaults in `base.yaml`.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from focus.config import CONFIG_DIR, build, merge, read_yaml
+from focus.config import (
+    CONFIG_DIR,
+    Bounds,
+    NonNegativeFloat,
+    NonNegativeInt,
+    PositiveFloat,
+    PositiveInt,
+    UnitFloat,
+    build,
+    merge,
+    read_yaml,
+)
 from focus.errors import ConfigError
 
 AGENTS_DIR = CONFIG_DIR / "agents"
@@ -20,14 +32,14 @@ PRESETS = ("paper", "medium", "small")
 
 @dataclass(frozen=True)
 class MLPConfig:
-    layers: int
-    units: int
+    layers: NonNegativeInt
+    units: PositiveInt
 
 
 @dataclass(frozen=True)
 class EncoderConfig:
-    cnn_depth: int
-    cnn_kernels: tuple[int, ...]
+    cnn_depth: PositiveInt
+    cnn_kernels: tuple[PositiveInt, ...]
     mlp: MLPConfig
     depth_range: tuple[float, float]  # metres; clipped, then scaled to [-0.5, 0.5]
     object_positions: bool
@@ -35,58 +47,58 @@ class EncoderConfig:
 
 @dataclass(frozen=True)
 class RSSMConfig:
-    deter: int
-    hidden: int
-    stoch: int
-    classes: int
+    deter: PositiveInt
+    hidden: PositiveInt
+    stoch: PositiveInt
+    classes: PositiveInt
 
 
 @dataclass(frozen=True)
 class DecoderConfig:
-    cnn_depth: int
-    cnn_kernels: tuple[int, ...]
+    cnn_depth: PositiveInt
+    cnn_kernels: tuple[PositiveInt, ...]
 
 
 @dataclass(frozen=True)
 class ObjectModelConfig:
     extractor: MLPConfig
-    latent: int
-    decoder_depth: int
+    latent: PositiveInt
+    decoder_depth: PositiveInt
 
 
 @dataclass(frozen=True)
 class LossScales:
-    kl_rep: float
-    kl_dyn: float
-    free_nats: float
-    image: float
-    proprio: float
-    reward: float
-    mask: float
-    object_recon: float
+    kl_rep: NonNegativeFloat
+    kl_dyn: NonNegativeFloat
+    free_nats: NonNegativeFloat
+    image: NonNegativeFloat
+    proprio: NonNegativeFloat
+    reward: NonNegativeFloat
+    mask: NonNegativeFloat
+    object_recon: NonNegativeFloat
 
 
 @dataclass(frozen=True)
 class OptimConfig:
-    lr: float
-    eps: float
-    clip: float
-    weight_decay: float
+    lr: PositiveFloat
+    eps: PositiveFloat
+    clip: PositiveFloat
+    weight_decay: NonNegativeFloat
 
 
 @dataclass(frozen=True)
 class ActorCriticConfig:
     actor: MLPConfig
     critic: MLPConfig
-    min_std: float
-    max_std: float
-    entropy_task: float
-    entropy_expl: float
-    horizon: int
-    discount: float
-    lambda_: float
-    target_every: int
-    reward_norm_momentum: float
+    min_std: PositiveFloat
+    max_std: PositiveFloat
+    entropy_task: NonNegativeFloat
+    entropy_expl: NonNegativeFloat
+    horizon: PositiveInt
+    discount: Annotated[float, Bounds(low=0.0, high=1.0, open_low=True)]
+    lambda_: UnitFloat
+    target_every: PositiveInt
+    reward_norm_momentum: UnitFloat
     actor_opt: OptimConfig
     critic_opt: OptimConfig
 
@@ -94,9 +106,9 @@ class ActorCriticConfig:
 @dataclass(frozen=True)
 class ExplorationConfig:
     kind: Literal["none", "pbe_objects", "pbe_deter", "ensemble"]
-    k: int
-    ensemble: int
-    chunk_mb: int  # memory budget of one distance chunk in the k-NN entropy
+    k: PositiveInt
+    ensemble: PositiveInt
+    chunk_mb: PositiveInt  # memory budget of one distance chunk in the k-NN entropy
 
 
 @dataclass(frozen=True)
@@ -106,8 +118,8 @@ class AgentConfig:
     device: str  # auto | cpu | cuda | cuda:N
     precision: Literal["auto", "fp32", "bf16"]  # auto: bf16 on CUDA, fp32 on CPU
     compile: bool
-    batch_size: int
-    batch_length: int
+    batch_size: PositiveInt
+    batch_length: Annotated[int, Bounds(low=2)]
     encoder: EncoderConfig
     rssm: RSSMConfig
     decoder: DecoderConfig
@@ -145,4 +157,12 @@ def load_agent_config(
     config = build(AgentConfig, _lambda_key(data))
     if config.name != name:
         raise ConfigError(f"config/agents/{name}.yaml must set name: {name}")
+    if not re.fullmatch(r"auto|cpu|cuda(:\d+)?", config.device):
+        raise ConfigError(
+            f"config key 'device' must be auto, cpu, cuda or cuda:N, got {config.device!r}"
+        )
+    if not config.encoder.depth_range[0] < config.encoder.depth_range[1]:
+        raise ConfigError("config key 'encoder.depth_range' must be [low, high] with low < high")
+    if config.ac.min_std > config.ac.max_std:
+        raise ConfigError(f"config key 'ac.min_std' ({config.ac.min_std}) exceeds 'ac.max_std'")
     return config
