@@ -38,8 +38,6 @@ def _assets(args: argparse.Namespace) -> None:
 
 def _parse_overrides(pairs: list[str]) -> dict:
     """`a.b=value` pairs (values parsed as YAML) -> a nested dict."""
-    import yaml
-
     overrides: dict = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
@@ -49,8 +47,21 @@ def _parse_overrides(pairs: list[str]) -> dict:
         *parents, leaf = key.split(".")
         for part in parents:
             node = node.setdefault(part, {})
-        node[leaf] = yaml.safe_load(value)
+        node[leaf] = _number_or_yaml(value)
     return overrides
+
+
+def _number_or_yaml(text: str):
+    """YAML 1.1 reads `1e-4` as a string; on the command line it is a number."""
+    import yaml
+
+    value = yaml.safe_load(text)
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def _train(args: argparse.Namespace) -> None:
@@ -240,6 +251,11 @@ def main(argv: list[str] | None = None) -> int:
         args.run(args)
     except FocusError as err:
         print(f"focus: error: {err}", file=sys.stderr)
+        return 1
+    except OSError as err:  # the file system refused (full disk, permissions): no traceback
+        if args.verbose:
+            raise
+        print(f"focus: error: {err} (--verbose shows where)", file=sys.stderr)
         return 1
     return 0
 

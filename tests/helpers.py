@@ -1,11 +1,17 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
-rotation of objects left at rest after a known turn; measure the gripper's response."""
+rotation of objects left at rest after a known turn; measure the gripper's response; run the
+`focus` command, optionally killed (SIGKILL) inside a chosen write."""
 
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+import textwrap
 from collections.abc import Callable
 from itertools import pairwise
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -14,6 +20,7 @@ from focus.envs.base import ObjectCentricEnv
 from focus.envs.metrics import EpisodeMetrics, rotation_angle
 from focus.envs.scripted import still
 
+ROOT = Path(__file__).resolve().parents[1]
 YAW = 0.6  # rad about the vertical
 # The Panda's fingers (both simulators) span 0 to 0.08 m; these bound closed and open.
 CLOSED_BELOW, OPEN_ABOVE = 0.01, 0.07
@@ -68,3 +75,35 @@ def openings_after_gripper(
             env.step(np.array([0.0, 0.0, 0.0, grip], dtype=np.float32))
         result.append(opening())
     return result[0], result[1]
+
+
+# Runs `focus` with os.replace made to kill the process (SIGKILL) right before the `nth`
+# rename onto a file whose name starts with `target`: the moment inside a write that a crash
+# would hit, with the new data complete in its temporary file and the old file in place.
+_KILLER = textwrap.dedent(
+    """
+    import os, signal, sys
+    from pathlib import Path
+    from focus.cli import main
+    target, nth, argv = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+    real, seen = os.replace, [0]
+    def replace(src, dst, *args, **kwargs):
+        if Path(dst).name.startswith(target):
+            seen[0] += 1
+            if seen[0] == nth:
+                os.kill(os.getpid(), signal.SIGKILL)
+        return real(src, dst, *args, **kwargs)
+    os.replace = replace
+    sys.exit(main(argv))
+    """
+)
+
+
+def focus_process(arguments: list[str], kill_at: tuple[str, int] | None = None, cwd: Path = ROOT):
+    command = [sys.executable, "-m", "focus.cli"]
+    if kill_at is not None:
+        command = [sys.executable, "-c", _KILLER, kill_at[0], str(kill_at[1])]
+    env = {**os.environ, "PYTHONPATH": str(cwd)}  # the checkout's `focus`, not the installed one
+    return subprocess.run(
+        command + arguments, capture_output=True, text=True, cwd=cwd, env=env, check=False
+    )

@@ -99,3 +99,50 @@ print((after - before) / 1024)
     assert result.returncode == 0, result.stderr
     grown_mb = float(result.stdout.split()[-1])
     assert grown_mb < 120, f"RSS grew by {grown_mb:.0f} MB"
+
+
+def _damage_rgb_body(folder):
+    path = folder / "rgb.npy"
+    data = bytearray(path.read_bytes())
+    data[-4000:-3000] = np.random.default_rng(5).integers(0, 256, 1000, dtype=np.uint8).tobytes()
+    path.write_bytes(bytes(data))
+
+
+def _garbage_depth(folder):
+    path = folder / "depth.npy"
+    data = bytearray(path.read_bytes())
+    data[-200:] = b"\xff" * 200  # float16 NaNs
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize(
+    ("damage", "reason"),
+    [
+        (lambda folder: (folder / "segmentation.npy").unlink(), "segmentation.npy is missing"),
+        (lambda folder: _truncate(folder / "proprio.npy"), "proprio.npy has"),
+        (_damage_rgb_body, "rgb.npy differs from the one written"),
+        (_garbage_depth, "depth.npy differs from the one written"),
+        (lambda folder: (folder / "meta.json").write_text("{"), "meta.json unreadable"),
+    ],
+)
+def test_a_damaged_episode_is_named_set_aside_and_never_sampled(tmp_path, capsys, damage, reason):
+    replay = Replay(tmp_path, capacity=10_000)
+    _fill(replay, 3, 20)
+    replay.close()
+    damage(tmp_path / "ep_00000001")
+    reopened = Replay(tmp_path, capacity=10_000)
+    assert reopened.damaged == ["ep_00000001"]
+    message = capsys.readouterr().err
+    assert "ep_00000001 is damaged" in message and reason in message
+    assert (tmp_path / "damaged" / "ep_00000001").is_dir()
+    batch = reopened.sample(256, 10, np.random.default_rng(0))
+    assert set(np.unique(batch["reward"])) == {0.0, 2.0}  # episode 1 never sampled
+    assert np.isfinite(batch["depth"]).all()
+    # The next episode takes a fresh id, and the set-aside one is reported only once.
+    _fill(reopened, 1, 20, seed=3)
+    assert [name for name, _ in reopened._episodes] == ["ep_00000000", "ep_00000002", "ep_00000003"]
+    assert Replay(tmp_path, capacity=10_000).damaged == []
+
+
+def _truncate(path):
+    path.write_bytes(path.read_bytes()[:-100])

@@ -2,16 +2,13 @@
 
 import csv
 import json
-import os
 import shutil
 import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
 import torch
+from helpers import focus_process
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.errors import ConfigError, FocusError
@@ -119,40 +116,37 @@ def test_random_control_explores_resumes_and_never_learns(tmp_path):
         run_stage(RunSpec("adapt", "rs_lift", CONTROL, 0, tmp_path / "a", "ci", source=run_dir))
 
 
-def test_kill_and_resume_loses_and_duplicates_nothing(tmp_path):
+def test_kill_inside_a_replay_write_then_resume_loses_and_duplicates_nothing(tmp_path):
+    """Dreamer (12 episodes, a checkpoint after each) killed while the 4th episode's replay
+    files are renamed into place; the rerun resumes from the 3rd episode's checkpoint."""
     run_dir = tmp_path / "killed"
-    command = [
-        sys.executable,
-        "-m",
-        "focus.cli",
-        "explore",
-        "--env",
-        "rs_lift",
-        "--agent",
-        "dreamer",
-        "--profile",
-        "ci",
-        "--run-dir",
-        str(run_dir),
-        "--set",
-        "explore.frames=600",
-        "--set",
-        "checkpoint_every=50",
-    ]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline:
-        rows = _episodes(run_dir) if (run_dir / "episodes.csv").exists() else []
-        if len(rows) >= 4:
-            break
-        time.sleep(0.2)
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
-    assert not (run_dir / "summary.json").exists()
-    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--profile", "ci"]
+    arguments += ["--run-dir", str(run_dir), "--set", "explore.frames=600"]
+    arguments += ["--set", "checkpoint_every=50"]
+    killed = focus_process(arguments, kill_at=("ep_", 4))
+    assert killed.returncode == -signal.SIGKILL
+    assert len(_episodes(run_dir)) == 3 and len(list((run_dir / "replay").glob("*.tmp"))) == 1
+    result = focus_process(arguments)
     assert result.returncode == 0, result.stderr[-3000:]
     _check_run_dir(run_dir, 600)
     assert len(_episodes(run_dir)) == 12
+    episodes = sorted(p.name for p in (run_dir / "replay").iterdir())
+    assert episodes == [f"ep_{i:08d}" for i in range(12)]
+
+
+def test_adapt_refuses_a_source_of_another_agent_env_or_config(explored, tmp_path):
+    run_dir = tmp_path / "adapt"
+    cases = [
+        (("focus", "rs_lift", {}), "is the explore run of dreamer on rs_lift; adapting focus"),
+        (("dreamer", "rs_stack", {}), "needs an explore run of dreamer on rs_stack"),
+        (("dreamer", "rs_lift", {"batch_size": 4}), "with another dreamer configuration"),
+    ]
+    for (agent, env, overrides), message in cases:
+        spec = RunSpec("adapt", env, agent, 0, run_dir, "ci", source=explored["dreamer"])
+        spec.agent_overrides = overrides
+        with pytest.raises(FocusError, match=message):
+            run_stage(spec)
+    assert not run_dir.exists()
 
 
 def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):

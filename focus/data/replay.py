@@ -1,9 +1,13 @@
 """Disk-backed replay: completed episodes on disk, only an index in RAM.
 
 Each completed episode is written as one directory of raw `.npy` files (uint8 images and
-masks, float16 depth, float32 vectors), under a temporary name first and then renamed, so a
-crash loses at most the episode in progress. Sampling reads only the needed rows of each file
-with `os.pread` (no memory map), so resident memory does not grow with the buffer.
+masks, float16 depth, float32 vectors) and a `meta.json` with its length and each file's size
+and CRC-32, under a temporary name first and then renamed, so a crash loses at most the
+episode in progress. Episodes found on disk (a resumed run, an adaptation's links) are
+verified against their `meta.json` before they are used: a missing, cut or altered file makes
+the episode damaged; it is named on stderr, moved to `damaged/` and never sampled. Sampling
+reads only the needed rows of each file with `os.pread` (no memory map), so resident memory
+does not grow with the buffer.
 """
 
 from __future__ import annotations
@@ -11,6 +15,8 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sys
+import zlib
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +34,7 @@ STORED_DTYPES = {
     "is_first": np.bool_,
 }
 _EPISODE_PREFIX = "ep_"
+DAMAGED = "damaged"
 _OPEN_FILES = 256  # file descriptors kept open (least recently used closed first)
 _TMP_SUFFIX = ".tmp"
 
@@ -60,6 +67,10 @@ def _link_or_copy(src: str, dst: str) -> None:
         shutil.copy2(src, dst)
 
 
+class DamagedEpisodeError(ValueError):
+    """An episode on disk that does not match its `meta.json`."""
+
+
 def _column(path: Path) -> tuple[_Column, int]:
     with path.open("rb") as f:
         version = np.lib.format.read_magic(f)
@@ -71,6 +82,34 @@ def _column(path: Path) -> tuple[_Column, int]:
     if fortran:
         raise ValueError(f"{path}: Fortran-ordered arrays are not supported")
     return _Column(path, offset, tuple(shape[1:]), np.dtype(dtype)), int(shape[0])
+
+
+def _crc32(path: Path) -> int:
+    crc = 0
+    with path.open("rb") as f:
+        while chunk := f.read(1 << 22):
+            crc = zlib.crc32(chunk, crc)
+    return crc
+
+
+def _verify(folder: Path, keys: list[str]) -> None:
+    """Raises DamagedEpisodeError unless every key's file matches the episode's meta.json."""
+    try:
+        meta = json.loads((folder / "meta.json").read_text())
+        files = meta["files"]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise DamagedEpisodeError(f"meta.json unreadable or without checksums ({err})") from err
+    for key in keys:
+        path = folder / f"{key}.npy"
+        if key not in files or not path.exists():
+            raise DamagedEpisodeError(f"{path.name} is missing")
+        size = path.stat().st_size
+        if size != files[key]["bytes"]:
+            raise DamagedEpisodeError(
+                f"{path.name} has {size} bytes, not the {files[key]['bytes']} written"
+            )
+        if _crc32(path) != files[key]["crc32"]:
+            raise DamagedEpisodeError(f"{path.name} differs from the one written (CRC-32)")
 
 
 class Replay:
@@ -91,10 +130,11 @@ class Replay:
         self._episodes: list[tuple[str, int]] = []  # (name, length)
         self._columns: dict[str, dict[str, _Column]] = {}
         self._fds: OrderedDict[Path, int] = OrderedDict()
+        self.damaged: list[str] = []  # episodes found damaged, moved to `damaged/`
         for leftover in self.directory.glob(f"*{_TMP_SUFFIX}"):
             shutil.rmtree(leftover)
         for path in sorted(self.directory.glob(f"{_EPISODE_PREFIX}*")):
-            self._index(path.name)
+            self._index_verified(path.name)
         self._next_id = 1 + max(
             (int(n[len(_EPISODE_PREFIX) :]) for n, _ in self._episodes), default=-1
         )
@@ -113,9 +153,30 @@ class Replay:
             columns[key], length = _column(self.directory / name / f"{key}.npy")
             lengths.add(length)
         if len(lengths) != 1:
-            raise ValueError(f"{self.directory / name}: keys have different lengths {lengths}")
+            raise DamagedEpisodeError(f"its keys have different lengths {sorted(lengths)}")
         self._columns[name] = columns
         self._episodes.append((name, lengths.pop()))
+
+    def _index_verified(self, name: str) -> bool:
+        """Indexes an episode found on disk after checking it; a damaged one is set aside."""
+        folder = self.directory / name
+        try:
+            _verify(folder, list(self.dtypes))
+            self._index(name)
+        except (DamagedEpisodeError, OSError, ValueError) as err:
+            (self.directory / DAMAGED).mkdir(exist_ok=True)
+            target, copies = self.directory / DAMAGED / name, 0
+            while target.exists():
+                copies += 1
+                target = self.directory / DAMAGED / f"{name}.{copies}"
+            os.replace(folder, target)
+            self.damaged.append(name)
+            print(
+                f"focus: replay episode {folder} is damaged ({err}); moved to {DAMAGED}/, not used",
+                file=sys.stderr,
+            )
+            return False
+        return True
 
     def add(self, step: dict[str, Any]) -> None:
         for key, dtype in self.dtypes.items():
@@ -128,10 +189,13 @@ class Replay:
         self._next_id += 1
         tmp = self.directory / f"{name}{_TMP_SUFFIX}"
         tmp.mkdir()
+        files = {}
         for key, rows in self._current.items():
-            np.save(tmp / f"{key}.npy", np.stack(rows))
-        with (tmp / "meta.json").open("w") as f:
-            json.dump({"length": len(self._current["reward"])}, f)
+            path = tmp / f"{key}.npy"
+            np.save(path, np.stack(rows))
+            files[key] = {"bytes": path.stat().st_size, "crc32": _crc32(path)}
+        meta = {"length": len(self._current["reward"]), "files": files}
+        (tmp / "meta.json").write_text(json.dumps(meta))
         os.replace(tmp, self.directory / name)
         self._current = {}
         self._index(name)
@@ -171,7 +235,7 @@ class Replay:
             self._next_id += 1
             target = self.directory / name
             shutil.copytree(path, target, copy_function=_link_or_copy)
-            self._index(name)
+            self._index_verified(name)
         self._evict()
 
     def _fd(self, path: Path) -> int:

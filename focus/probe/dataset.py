@@ -24,7 +24,9 @@ from focus.envs import make_env
 from focus.envs.base import ObjectCentricEnv
 from focus.envs.metrics import rotation_angle
 from focus.envs.scripted import GraspLift, Push, Reach
+from focus.errors import FocusError
 from focus.runner.config import ProbeConfig
+from focus.runner.rundir import atomic_write
 
 SPLITS = ("train", "heldout")
 MOVABLE_KINDS = ("lift", "push_far", "push_close", "push_left", "push_right", "reach", "random")
@@ -149,7 +151,7 @@ def record_dataset(
         }
     finally:
         env.close()
-    (out / "dataset.json").write_text(json.dumps(manifest, indent=2))
+    atomic_write(out / "dataset.json", json.dumps(manifest, indent=2))
     return manifest
 
 
@@ -157,6 +159,11 @@ def load_split(directory: Path, objects: int) -> dict[str, np.ndarray]:
     """All episodes of one split, stacked: (episodes, T, ...) arrays in stored dtypes."""
     replay = Replay(directory, 10**9, extra_keys=motion_keys(objects))
     try:
+        if replay.damaged:
+            raise FocusError(
+                f"{directory}: damaged episodes {', '.join(replay.damaged)}; "
+                "delete the dataset directory and record it again (focus probe-data)"
+            )
         return replay.read_all()
     finally:
         replay.close()

@@ -1,7 +1,8 @@
 """Atomic checkpoints of plain state dicts: a rolling `last` and `previous`, and milestones.
 
-Files are written to a temporary name and renamed, so a crash never leaves a half-written
-`last`; a corrupt `last` (e.g. truncated by a full disk) falls back to `previous`.
+Files (milestone copies too) are written to a temporary name and renamed, so a crash never
+leaves a half-written checkpoint; a corrupt `last` (e.g. truncated by a full disk) falls back
+to `previous`.
 """
 
 from __future__ import annotations
@@ -27,22 +28,40 @@ def save(directory: Path, state: dict[str, Any], milestone: int | None = None) -
     last, previous = directory / LAST, directory / PREVIOUS
     tmp = directory / f"{LAST}.tmp"
     torch.save(state, tmp)
-    with tmp.open("rb") as f:
-        os.fsync(f.fileno())
+    _sync(tmp)
     if last.exists():
         os.replace(last, previous)
     os.replace(tmp, last)
     if milestone is not None:
-        shutil.copyfile(last, directory / f"frames_{milestone:09d}.pt")
+        keep_milestone(last, milestone)
     return last
+
+
+def milestone_path(directory: Path, frames: int) -> Path:
+    return directory / f"frames_{frames:09d}.pt"
+
+
+def keep_milestone(checkpoint: Path, frames: int) -> None:
+    """Copies a checkpoint file to the milestone file of `frames` beside it, whole or not at
+    all."""
+    kept = milestone_path(checkpoint.parent, frames)
+    tmp = kept.with_name(f"{kept.name}.tmp")
+    shutil.copyfile(checkpoint, tmp)
+    _sync(tmp)
+    os.replace(tmp, kept)
+
+
+def _sync(path: Path) -> None:
+    with path.open("rb") as f:
+        os.fsync(f.fileno())
 
 
 def _read(path: Path) -> dict[str, Any]:
     return torch.load(path, map_location="cpu", weights_only=True)
 
 
-def load_latest(directory: Path) -> dict[str, Any] | None:
-    """The newest readable checkpoint, or None when the directory has none at all."""
+def newest(directory: Path) -> tuple[Path, dict[str, Any]] | None:
+    """The newest readable checkpoint and its file, or None when the directory has none."""
     candidates = [directory / LAST, directory / PREVIOUS]
     present = [p for p in candidates if p.exists()]
     if not present:
@@ -50,7 +69,13 @@ def load_latest(directory: Path) -> dict[str, Any] | None:
     errors = []
     for path in present:
         try:
-            return _read(path)
+            return path, _read(path)
         except Exception as err:  # a truncated or corrupt file: try the older one
             errors.append(f"{path.name}: {err}")
     raise CheckpointError(f"no readable checkpoint in {directory}: {'; '.join(errors)}")
+
+
+def load_latest(directory: Path) -> dict[str, Any] | None:
+    """The newest readable checkpoint, or None when the directory has none at all."""
+    found = newest(directory)
+    return None if found is None else found[1]

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 import sys
 import time
 from pathlib import Path
 from typing import Any, TextIO
+
+from focus.runner.rundir import atomic_write
 
 
 class CsvLog:
@@ -29,13 +32,17 @@ class CsvLog:
             csv.DictWriter(f, self._fields, extrasaction="ignore").writerow(row)
 
     def truncate(self, keep: int) -> None:
-        """Keeps the header and the first `keep` rows (resume after a crash)."""
+        """Keeps the header and the first `keep` rows (resume after a crash); the file is
+        replaced whole, so a crash inside leaves the old one."""
         if not self.path.exists():
             return
         with self.path.open(newline="") as f:
             rows = list(csv.reader(f))
-        with self.path.open("w", newline="") as f:
-            csv.writer(f).writerows(rows[: keep + 1])
+        if len(rows) <= keep + 1:
+            return
+        text = io.StringIO(newline="")
+        csv.writer(text).writerows(rows[: keep + 1])
+        atomic_write(self.path, text.getvalue())
 
     def rows(self) -> int:
         if not self.path.exists():

@@ -1,15 +1,16 @@
 """The interaction loop of the explore, adapt and dense stages.
 
-A run directory is the unit of work: the same command on the same directory resumes from
-its last checkpoint (taken at episode ends), and a finished run (`summary.json` present) is
-left as it is. Frames are the unit of every budget. The explore stage also runs the `random`
-control: the same loop with uniform actions, no replay and no updates.
+A run directory is the unit of work, written by one process at a time and fingerprinted by
+the resolved config and the training code (`focus.runner.rundir`). The same command on the
+same directory resumes from its last checkpoint (taken at episode ends) and reuses a finished
+run; another config or code moves the old contents aside and starts afresh. Frames are the
+unit of every budget. The explore stage also runs the `random` control: the same loop with
+uniform actions, no replay and no updates.
 """
 
 from __future__ import annotations
 
 import csv
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -29,11 +30,21 @@ from focus.config import to_dict
 from focus.data import Replay
 from focus.envs import make_env
 from focus.envs.base import ObjectCentricEnv
+from focus.envs.config import EnvConfig, load_env_config
 from focus.envs.metrics import EpisodeMetrics
 from focus.errors import ConfigError, FocusError
 from focus.runner import checkpoint
 from focus.runner.config import RunConfig, load_run_config
 from focus.runner.logging import CsvLog, Progress, Scalars
+from focus.runner.rundir import (
+    FINGERPRINT,
+    SUMMARY,
+    RunDirectory,
+    atomic_write,
+    code_digest,
+    config_digest,
+    read_json,
+)
 
 Stage = Literal["explore", "adapt", "dense"]
 ACTING_MODE = {"explore": "explore", "adapt": "task", "dense": "task"}
@@ -105,13 +116,44 @@ class Run:
             if self.learns
             else None
         )
+        self.env_cfg: EnvConfig = load_env_config(spec.env, self.cfg.env_overrides)
+        self.task = None if spec.stage == "dense" else (spec.task or next(iter(self.env_cfg.tasks)))
+        if self.task is not None and self.task not in self.env_cfg.tasks:
+            raise FocusError(
+                f"env {spec.env} has tasks {list(self.env_cfg.tasks)}, not '{self.task}'"
+            )
         self.dir = Path(spec.run_dir)
         self.budget = getattr(self.cfg, spec.stage).frames
         if spec.stage == "adapt" and spec.source is None:
             raise FocusError("focus adapt needs --from RUN_DIR, the exploration run to continue")
+        self.source_fingerprint = self._check_source() if spec.stage == "adapt" else None
 
     # Setup -------------------------------------------------------------------------------
-    def _identity(self, task: str | None) -> dict[str, Any]:
+    def _check_source(self) -> dict[str, str] | None:
+        """Adapt's source: a finished exploration run of the same env, agent and agent config;
+        returns its fingerprint (None for a run made before fingerprints)."""
+        spec, source = self.spec, Path(self.spec.source)
+        summary = read_json(source / SUMMARY)
+        if summary is None:
+            raise FocusError(f"{source} is not a finished exploration run (no summary.json)")
+        made = (summary.get("stage"), summary.get("env"), summary.get("agent"))
+        if made != ("explore", spec.env, spec.agent):
+            raise FocusError(
+                f"{source} is the {made[0]} run of {made[2]} on {made[1]}; adapting {spec.agent} "
+                f"on {spec.env} needs an explore run of {spec.agent} on {spec.env}"
+            )
+        try:
+            source_config = yaml.safe_load((source / "config.yaml").read_text())
+        except (OSError, yaml.YAMLError):
+            source_config = None
+        if (source_config or {}).get("agent_config") != to_dict(self.agent_cfg):
+            raise FocusError(
+                f"{source} was explored with another {spec.agent} configuration "
+                f"(preset or overrides) than this adapt run's"
+            )
+        return read_json(source / FINGERPRINT)
+
+    def _identity(self) -> dict[str, Any]:
         """Which run this is: written into both config.yaml and summary.json."""
         spec = self.spec
         return {
@@ -119,49 +161,42 @@ class Run:
             "env": spec.env,
             "agent": spec.agent,
             "seed": spec.seed,
-            "task": task,
+            "task": self.task,
             "profile": spec.profile,
         }
 
-    def _resolved_config(self, env: ObjectCentricEnv, task: str | None) -> dict[str, Any]:
+    def resolved_config(self) -> dict[str, Any]:
+        """Everything that decides this run's results, the training code aside."""
         spec = self.spec
         return {
-            **self._identity(task),
+            **self._identity(),
             "source": str(spec.source) if spec.source else None,
+            "source_fingerprint": self.source_fingerprint,
             "run": to_dict(self.cfg),
             "agent_config": to_dict(self.agent_cfg) if self.learns else None,
-            "env_config": to_dict(env.config),
+            "env_config": to_dict(self.env_cfg),
         }
 
-    def _write_config(self, resolved: dict[str, Any]) -> None:
-        path = self.dir / "config.yaml"
-        text = yaml.safe_dump(resolved, sort_keys=False)
-        if path.exists() and yaml.safe_load(path.read_text()) != yaml.safe_load(text):
-            raise FocusError(
-                f"{self.dir} holds a run with another configuration; "
-                "use a new --run-dir or delete the old one"
-            )
-        path.write_text(text)
+    def fingerprint(self) -> dict[str, str]:
+        return {"config": config_digest(self.resolved_config()), "code": code_digest()}
 
     # Main loop ---------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
-        summary_path = self.dir / "summary.json"
-        if summary_path.exists():
-            return json.loads(summary_path.read_text())
-        self.dir.mkdir(parents=True, exist_ok=True)
-        spec = self.spec
-        env = make_env(spec.env, **self.cfg.env_overrides)
-        try:
-            return self._run(env)
-        finally:
-            env.close()
+        with RunDirectory(self.dir) as run_dir:
+            if run_dir.claim(self.fingerprint()) == "finished":
+                return run_dir.summary()
+            text = yaml.safe_dump(self.resolved_config(), sort_keys=False)
+            atomic_write(self.dir / "config.yaml", text)
+            env = make_env(self.spec.env, **self.cfg.env_overrides)
+            try:
+                summary = self._run(env)
+            finally:
+                env.close()
+            run_dir.write_summary(summary)
+            return summary
 
     def _run(self, env: ObjectCentricEnv) -> dict[str, Any]:
-        spec = self.spec
-        task = None if spec.stage == "dense" else (spec.task or env.tasks[0])
-        if task is not None and task not in env.tasks:
-            raise FocusError(f"env {spec.env} has tasks {env.tasks}, not '{task}'")
-        self._write_config(self._resolved_config(env, task))
+        spec, task = self.spec, self.task
         torch.manual_seed(spec.seed)
         rng = np.random.default_rng(spec.seed)
         if self.learns:
@@ -205,9 +240,7 @@ class Run:
             session.scalars.close()
             if session.replay is not None:
                 session.replay.close()
-        summary = self._summary(env, counters, time.monotonic() - began, task)
-        (self.dir / "summary.json").write_text(json.dumps(summary, indent=2))
-        return summary
+        return self._summary(env, counters, time.monotonic() - began)
 
     def _reward(self, env_reward: float, info: dict[str, Any]) -> float:
         """The stage's reward: the shaped env reward (dense) or the sparse task's."""
@@ -293,6 +326,12 @@ class Run:
         if s.task is not None:
             batch["reward"] = batch[_reward_key(s.task)]
         batch = {k: batch[k] for k in (*_OBS_KEYS, "action", "reward", "is_first")}
+        bad = [k for k, v in batch.items() if v.dtype.kind == "f" and not np.isfinite(v).all()]
+        if bad:
+            raise TrainingDivergedError(
+                f"non-finite {', '.join(bad)} in a batch sampled from {self.dir / 'replay'} "
+                f"at update {s.agent.updates}: an episode was recorded with bad values"
+            )
         values = s.agent.update(batch)
         bad = [k for k, v in values.items() if not math.isfinite(v)]
         if bad:
@@ -336,7 +375,7 @@ class Run:
         reached = [
             m
             for m in self.cfg.milestones
-            if m <= counters.frames and not (folder / f"frames_{m:09d}.pt").exists()
+            if m <= counters.frames and not checkpoint.milestone_path(folder, m).exists()
         ]
         due = counters.frames >= counters.next_checkpoint or counters.frames >= self.budget
         if not (due or reached):
@@ -355,10 +394,15 @@ class Run:
     def _restore(self) -> None:
         """Resumes from the newest checkpoint, dropping what came after it; else starts."""
         s = self.s
-        state = checkpoint.load_latest(self.dir / "checkpoints")
-        if state is not None:
+        folder = self.dir / "checkpoints"
+        found = checkpoint.newest(folder)
+        if found is not None:
+            path, state = found
             s.agent.load_state_dict(state["agent"])
             s.counters = Counters(**state["counters"])
+            for m in self.cfg.milestones:  # a milestone whose copy a crash cut short
+                if m <= s.counters.frames and not checkpoint.milestone_path(folder, m).exists():
+                    checkpoint.keep_milestone(path, m)
             s.rng.bit_generator.state = state["numpy_rng"]
             torch.set_rng_state(state["torch_rng"])
             if s.replay is not None:
@@ -379,8 +423,6 @@ class Run:
 
     def _start_from_exploration(self) -> None:
         source = Path(self.spec.source)
-        if not (source / "summary.json").exists():
-            raise FocusError(f"{source} is not a finished exploration run (no summary.json)")
         state = checkpoint.load_latest(source / "checkpoints")
         if state is None:
             raise FocusError(f"{source} has no checkpoint to adapt from")
@@ -388,14 +430,14 @@ class Run:
         if self.cfg.keep_replay:
             self.s.replay.link_from(source / "replay")
 
-    def _summary(self, env, counters: Counters, wall: float, task) -> dict[str, Any]:
+    def _summary(self, env, counters: Counters, wall: float) -> dict[str, Any]:
         with (self.dir / "episodes.csv").open(newline="") as f:
             episodes = list(csv.DictReader(f))
         found = {
             t: int(sum(float(r[f"sparse_found_{t}"]) > 0 for r in episodes)) for t in env.tasks
         }
         return {
-            **self._identity(task),
+            **self._identity(),
             "frames": counters.frames,
             "episodes": counters.episodes,
             "updates": counters.updates,

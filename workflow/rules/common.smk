@@ -1,7 +1,13 @@
 # Shared names: paths, the profile's run settings, and the inputs each stage depends on.
 import glob
 import os
+import sys
+from pathlib import Path
+
 import yaml
+
+sys.path.insert(0, workflow.basedir)
+from focus.runner.rundir import training_code  # standard library only
 
 RESULTS = config["results"]
 REPORTS = config["reports"]
@@ -22,13 +28,13 @@ TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
 
 # The code a stage runs: touching it reruns that stage and what follows, nothing else.
+# TRAIN_CODE is the list a run directory's fingerprint covers (focus/runner/rundir.py), so a
+# job Snakemake reruns after an edit also finds its old run directory stale, and retrains.
 ENV_CODE = sorted(glob.glob("focus/envs/*.py"))
-TRAIN_CODE = sorted(
-    glob.glob("focus/agents/*.py")
-    + glob.glob("focus/nets/*.py")
-    + glob.glob("focus/data/*.py")
-    + glob.glob("focus/runner/*.py")
-)
+TRAIN_CODE = [
+    os.path.relpath(path, workflow.basedir)
+    for path in training_code(Path(workflow.basedir) / "focus")
+]
 ANALYSIS_CODE = sorted(glob.glob("focus/analysis/*.py"))
 PROBE_DATA_CODE = [
     "focus/probe/__init__.py",

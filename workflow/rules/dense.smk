@@ -5,7 +5,6 @@ rule dense:
         RUN_CONFIG,
         "config/envs.yaml",
         agent_configs,
-        ENV_CODE,
         TRAIN_CODE,
     output:
         run_dir("dense", "{env}", "{agent}", "seed{seed}", "summary.json"),

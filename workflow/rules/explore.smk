@@ -7,7 +7,6 @@ rule explore:
         RUN_CONFIG,
         "config/envs.yaml",
         agent_configs,
-        ENV_CODE,
         TRAIN_CODE,
     output:
         run_dir("explore", "{env}", "{agent}", "seed{seed}", "summary.json"),
