@@ -199,3 +199,27 @@ def test_an_edit_retrains_exactly_the_runs_it_changes(tmp_path):
     assert lr == pytest.approx(1e-4)
     summary = json.loads((control / "summary.json").read_text())
     assert summary["code"]["package"] == str(copy / "focus")
+
+
+def test_the_fingerprint_names_every_argument_that_makes_a_run(tmp_path):
+    """Another seed, agent, profile, task or override on the same directory is another run
+    (the defect: a finished run was returned for any of them)."""
+    from focus.runner.loop import Run, RunSpec
+
+    def fingerprint(**changes) -> dict:
+        spec = {"stage": "explore", "env": "rs_lift", "agent": "dreamer", "seed": 0}
+        spec |= {"run_dir": tmp_path / "run", "profile": "ci"} | changes
+        return Run(RunSpec(**spec)).fingerprint()
+
+    base = fingerprint()
+    variants = [
+        fingerprint(seed=1),
+        fingerprint(agent="apt"),
+        fingerprint(profile="quick"),
+        fingerprint(stage="dense"),
+        fingerprint(run_overrides={"eval_episodes": 2}),
+        fingerprint(agent_overrides={"batch_size": 4}),
+    ]
+    assert all(v["code"] == base["code"] and v["config"] != base["config"] for v in variants)
+    assert len({v["config"] for v in variants}) == len(variants)
+    assert fingerprint() == base and not (tmp_path / "run").exists()
