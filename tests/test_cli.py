@@ -20,11 +20,12 @@ def _focus(*args, env=None):
     )
 
 
-def test_unknown_env_is_a_clean_error():
-    result = _focus("check-env", "rs_nope", "--out", "unused")
+def test_unknown_env_is_a_clean_error(tmp_path):
+    result = _focus("check-env", "rs_nope", "--out", str(tmp_path / "card"))
     assert result.returncode == 1
     assert "valid envs: rs_lift, rs_stack, ms_faucet, ms_banana, ms_can" in result.stderr
     assert "Traceback" not in result.stderr
+    assert not (tmp_path / "card").exists()
 
 
 def test_assets_check_reports_ok_and_missing(tmp_path, capsys):

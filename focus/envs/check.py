@@ -90,9 +90,9 @@ def _card_png(env: ObjectCentricEnv, obs: dict[str, np.ndarray], path: Path) -> 
 
 def check_env(name: str, out: Path, seed: int = 0, **overrides: Any) -> dict[str, Any]:
     """Runs the check and writes `out/card.png` and `out/card.json`; returns the card."""
-    out.mkdir(parents=True, exist_ok=True)
-    env = make_env(name, **overrides)
+    env = make_env(name, **overrides)  # a bad name or override fails before any write
     try:
+        out.mkdir(parents=True, exist_ok=True)
         obs, _ = env.reset(seed=seed)
         _verify(env, obs)
         counts = {n: int((obs["segmentation"] == i).sum()) for i, n in enumerate(env.object_names)}
