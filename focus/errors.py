@@ -23,3 +23,11 @@ class MissingAssetsError(FocusError):
 
 class EnvCheckError(FocusError):
     """An environment failed its data check (shapes, dtypes, visible objects)."""
+
+
+class TrainingDivergedError(FocusError):
+    """A loss became NaN or infinite."""
+
+
+class CheckpointError(FocusError):
+    """No readable checkpoint where one was expected."""

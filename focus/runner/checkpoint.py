@@ -14,13 +14,9 @@ from typing import Any
 
 import torch
 
-from focus.errors import FocusError
+from focus.errors import CheckpointError
 
 LAST, PREVIOUS = "last.pt", "previous.pt"
-
-
-class CheckpointError(FocusError):
-    """No readable checkpoint where one was expected."""
 
 
 def save(directory: Path, state: dict[str, Any], milestone: int | None = None) -> Path:

@@ -32,7 +32,7 @@ from focus.envs import make_env
 from focus.envs.base import ObjectCentricEnv
 from focus.envs.config import EnvConfig, load_env_config
 from focus.envs.metrics import EpisodeMetrics
-from focus.errors import ConfigError, FocusError
+from focus.errors import ConfigError, FocusError, TrainingDivergedError
 from focus.runner import checkpoint
 from focus.runner.config import RunConfig, load_run_config
 from focus.runner.logging import CsvLog, Progress, Scalars
@@ -49,10 +49,6 @@ from focus.runner.rundir import (
 Stage = Literal["explore", "adapt", "dense"]
 ACTING_MODE = {"explore": "explore", "adapt": "task", "dense": "task"}
 _OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")
-
-
-class TrainingDivergedError(FocusError):
-    """A loss became NaN or infinite."""
 
 
 @dataclass
