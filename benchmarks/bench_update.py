@@ -142,14 +142,10 @@ def measure(
             agent.update(data)
         sync(device)
         full = (time.perf_counter() - start) / repeats * 1000
-        tensors = {k: torch.as_tensor(v, device=device) for k, v in data.items()}
+        tensors = agent.batch_tensors(data)
         start = time.perf_counter()
         for _ in range(repeats):
-            with agent.autocast():
-                out = agent.wm.loss(tensors)
-            agent.model_opt.zero_grad(set_to_none=True)
-            out.loss.backward()
-            agent.model_opt.step()
+            agent.train_world_model(tensors)
         sync(device)
         model = (time.perf_counter() - start) / repeats * 1000
     peak = memory.peak

@@ -10,17 +10,14 @@ from contextlib import contextmanager
 import torch
 from torch import nn
 
-from focus.agents.config import ActorCriticConfig, OptimConfig
+from focus.agents.config import ActorCriticConfig
+from focus.agents.optim import make_optimizer, optimize
 from focus.nets.dists import TruncNormalActor
 from focus.nets.layers import MLP
 from focus.nets.rssm import RSSM, State
 
 # reward_fn(features (H+1, N, F), states (H+1, N, ...), actions (H, N, A)) -> (H+1, N)
 RewardFn = Callable[[torch.Tensor, State, torch.Tensor], torch.Tensor]
-
-
-def make_optimizer(params: Iterator[nn.Parameter], cfg: OptimConfig) -> torch.optim.Optimizer:
-    return torch.optim.AdamW(params, lr=cfg.lr, eps=cfg.eps, weight_decay=cfg.weight_decay)
 
 
 @contextmanager
@@ -108,17 +105,11 @@ class ActorCritic(nn.Module):
         weight = (cfg.discount**steps)[:, None]
         entropy = self.policy(features[:-1].detach()).entropy()
         actor_loss = -(weight * (returns + self.entropy_scale * entropy)).mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.actor_opt.clip)
-        self.actor_opt.step()
+        optimize(self.actor_opt, actor_loss, cfg.actor_opt.clip)
 
         critic = self.critic(features[:-1].detach()).squeeze(-1)
         critic_loss = (weight * 0.5 * (critic - returns.detach()) ** 2).mean()
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.critic_opt.clip)
-        self.critic_opt.step()
+        optimize(self.critic_opt, critic_loss, cfg.critic_opt.clip)
 
         self.updates += 1
         if int(self.updates) % cfg.target_every == 0:

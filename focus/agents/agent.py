@@ -10,10 +10,10 @@ from typing import Any, Literal
 
 import numpy as np
 import torch
-from torch import nn
 
-from focus.agents.actor_critic import ActorCritic, frozen, make_optimizer
+from focus.agents.actor_critic import ActorCritic, frozen
 from focus.agents.config import AgentConfig
+from focus.agents.optim import make_optimizer, optimize
 from focus.agents.world_model import WorldModel, WorldModelOutput
 from focus.nets.rssm import State
 
@@ -101,10 +101,7 @@ class Agent:
         """One optimiser step of the world model on a batch from `batch_tensors`."""
         with self.autocast():
             out = self.wm.loss(data)
-        self.model_opt.zero_grad(set_to_none=True)
-        out.loss.backward()
-        grad_norm = nn.utils.clip_grad_norm_(self.wm.parameters(), self.cfg.model_opt.clip)
-        self.model_opt.step()
+        grad_norm = optimize(self.model_opt, out.loss, self.cfg.model_opt.clip)
         return out, {**out.metrics, "model_grad_norm": grad_norm}
 
     def update(self, batch: dict[str, Any]) -> dict[str, float]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from focus.agents.actor_critic import make_optimizer
 from focus.agents.agent import Agent
+from focus.agents.optim import make_optimizer, optimize
 from focus.nets.rssm import State
 
 
@@ -58,10 +58,7 @@ class Plan2Explore(Agent):
         target = embed[:, 1:].detach()
         prediction = self.ensemble(inputs.reshape(-1, inputs.shape[-1]))
         loss = ((prediction - target.reshape(1, -1, target.shape[-1])) ** 2).mean()
-        self.ensemble_opt.zero_grad(set_to_none=True)
-        loss.backward()
-        nn.utils.clip_grad_norm_(self.ensemble.parameters(), self.cfg.model_opt.clip)
-        self.ensemble_opt.step()
+        optimize(self.ensemble_opt, loss, self.cfg.model_opt.clip)
         return {"ensemble_loss": loss.detach()}
 
     def extra_state(self) -> dict:
