@@ -14,12 +14,11 @@ import torch
 from focus.agents.actor_critic import ActorCritic, frozen
 from focus.agents.config import AgentConfig
 from focus.agents.optim import make_optimizer, optimize
-from focus.agents.world_model import WorldModel, WorldModelOutput
+from focus.agents.world_model import OBS_KEYS, WorldModel, WorldModelOutput
 from focus.nets.rssm import State
 
 Mode = Literal["explore", "task", "eval"]
 PolicyState = tuple[State, torch.Tensor] | None
-_OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")
 
 
 def resolve_device(name: str) -> torch.device:
@@ -126,7 +125,7 @@ class Agent:
         """Action for one observation (or a batch of them). `state` None starts an episode.
         explore: the exploration actor (the task actor for Dreamer), sampled; task: the task
         actor, sampled; eval: the task actor's mean."""
-        data = self._tensors({k: obs[k] for k in _OBS_KEYS})
+        data = self._tensors({k: obs[k] for k in OBS_KEYS})
         single = data["rgb"].ndim == 3
         if single:
             data = {k: v[None] for k, v in data.items()}

@@ -14,6 +14,9 @@ from focus.nets.dists import categorical_kl, unit_gaussian_nll
 from focus.nets.layers import MLP, ConvDecoder, ConvEncoder
 from focus.nets.rssm import RSSM, State
 
+OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")  # what the model sees of a step
+BATCH_KEYS = (*OBS_KEYS, "action", "reward", "is_first")  # a training batch (`loss`)
+
 
 @dataclass
 class Reconstruction:

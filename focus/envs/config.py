@@ -42,7 +42,7 @@ class EnvConfig:
 _TOP_KEYS = {"common", "robosuite", "maniskill", "envs"}
 _COMMON_KEYS = {"image_size", "action_repeat", "episode_steps", "seg_background"}
 _ENV_KEYS = {"simulator", "task_id", "objects", "spawn_xy", "tasks"}
-_AREA_NAMES = {"up", "far", "close", "left", "right"}
+AREA_NAMES = ("up", "far", "close", "left", "right")  # placement areas (SPEC section 8)
 _TASK_KINDS = {"push", "lift", "turn"}
 
 
@@ -103,5 +103,5 @@ def _validate(name: str, flat: dict[str, Any]) -> None:
     need(flat["areas"]["lo"] < flat["areas"]["hi"], "areas.lo must be below areas.hi")
     for task, area in flat["tasks"].items():
         need(task in _TASK_KINDS, f"task '{task}' is not one of {sorted(_TASK_KINDS)}")
-        allowed = {"success"} if task == "turn" else _AREA_NAMES
+        allowed = {"success"} if task == "turn" else set(AREA_NAMES)
         need(area in allowed, f"task '{task}' area '{area}' is not one of {sorted(allowed)}")

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from focus.envs.tasks import AREA_NAMES
+from focus.envs.config import AREA_NAMES
 
 
 def rotation_angle(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:

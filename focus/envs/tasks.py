@@ -14,8 +14,6 @@ import numpy as np
 
 from focus.envs.config import Areas
 
-AREA_NAMES = ("up", "far", "close", "left", "right")
-
 
 def area_flags(position: np.ndarray, areas: Areas) -> dict[str, bool]:
     """Which placement areas the position lies in."""

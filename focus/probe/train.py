@@ -23,6 +23,7 @@ import torch
 from focus import provenance
 from focus.agents import load_agent_config, make_agent
 from focus.agents.agent import Agent
+from focus.agents.world_model import BATCH_KEYS
 from focus.config import to_dict
 from focus.data import Replay
 from focus.errors import FocusError
@@ -32,7 +33,6 @@ from focus.runner.config import ProbeConfig
 from focus.runner.logging import CsvLog, Progress
 
 MODELS = ("focus", "dreamer")
-_MODEL_KEYS = ("rgb", "depth", "segmentation", "proprio", "action", "reward", "is_first")
 
 
 @dataclass
@@ -63,7 +63,7 @@ def predict(agent: Agent, episodes: dict[str, np.ndarray], context: int | None) 
     wm = agent.wm
     parts: dict[str, list[np.ndarray]] = {"image": [], "masks": [], "slots": []}
     for e in range(episodes["rgb"].shape[0]):
-        batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in _MODEL_KEYS})
+        batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in BATCH_KEYS})
         with agent.autocast():
             states = wm.observe(batch)[0] if context is None else wm.open_loop(batch, context)
             rec = wm.reconstruct(states.feature())

@@ -26,6 +26,7 @@ from focus.agents import load_agent_config, make_agent
 from focus.agents.agent import Agent
 from focus.agents.config import CONTROL
 from focus.agents.control import RandomControl, uniform_action
+from focus.agents.world_model import BATCH_KEYS, OBS_KEYS
 from focus.config import to_dict
 from focus.data import Replay
 from focus.envs import make_env
@@ -48,7 +49,6 @@ from focus.runner.rundir import (
 
 Stage = Literal["explore", "adapt", "dense"]
 ACTING_MODE = {"explore": "explore", "adapt": "task", "dense": "task"}
-_OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")
 
 
 @dataclass
@@ -254,7 +254,7 @@ class Run:
     ) -> None:
         if self.s.replay is None:
             return
-        record: dict[str, Any] = {k: obs[k] for k in _OBS_KEYS}
+        record: dict[str, Any] = {k: obs[k] for k in OBS_KEYS}
         record.update(action=action, reward=reward, is_first=first, is_last=last)
         record.update({_reward_key(name): value for name, value in sparse.items()})
         self.s.replay.add(record)
@@ -321,7 +321,7 @@ class Run:
             return None  # no complete episode long enough yet
         if s.task is not None:
             batch["reward"] = batch[_reward_key(s.task)]
-        batch = {k: batch[k] for k in (*_OBS_KEYS, "action", "reward", "is_first")}
+        batch = {k: batch[k] for k in BATCH_KEYS}
         bad = [k for k, v in batch.items() if v.dtype.kind == "f" and not np.isfinite(v).all()]
         if bad:
             raise TrainingDivergedError(
