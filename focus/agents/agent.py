@@ -50,7 +50,7 @@ class Agent:
             self.expl.to(self.device)
         self.build_extras()
         if cfg.compile:
-            self._compile()
+            self.wm.compile()
         self.updates = 0
 
     # Hooks for the exploration agents.
@@ -72,12 +72,6 @@ class Agent:
 
     def load_extra_state(self, state: dict) -> None:
         """Restores what `extra_state` saved."""
-
-    def _compile(self) -> None:
-        self.wm.cnn.compile()
-        decoder = self.wm.image_decoder or self.wm.objects
-        assert decoder is not None
-        decoder.compile()
 
     def autocast(self) -> contextlib.AbstractContextManager:
         if self.amp_dtype is None:

@@ -6,6 +6,7 @@ import torch
 
 from focus.agents.agent import Agent
 from focus.agents.entropy import pbe_reward
+from focus.agents.object_model import ObjectModel
 from focus.nets.rssm import State
 
 
@@ -15,11 +16,12 @@ class Focus(Agent):
     ) -> torch.Tensor:
         """Sum over objects 0..N-1 (background excluded) of the entropy reward of that
         object's latents over all imagined states."""
-        assert self.wm.objects is not None
-        latents = self.wm.objects.latents(features.detach())  # (H+1, N, slots, L)
+        objects = self.wm.decoder
+        assert isinstance(objects, ObjectModel)
+        latents = objects.latents(features.detach())  # (H+1, N, slots, L)
         steps, batch = latents.shape[:2]
         cfg = self.cfg.exploration
         total = torch.zeros(steps * batch, device=latents.device)
-        for i in range(self.wm.objects.slots - 1):
+        for i in range(objects.slots - 1):
             total += pbe_reward(latents[:, :, i].reshape(steps * batch, -1), cfg.k, cfg.chunk_mb)
         return total.reshape(steps, batch)

@@ -8,23 +8,23 @@ to a masked RGB-D reconstruction and one mask logit per pixel.
 from __future__ import annotations
 
 import torch
-from torch import nn
 from torch.nn import functional as F
 
-from focus.agents.config import ObjectModelConfig
+from focus.agents.config import AgentConfig
+from focus.agents.decoders import Decoder, LossTerms, Reconstruction
 from focus.nets.layers import MLP, ConvDecoder
 
 
-class ObjectModel(nn.Module):
-    def __init__(
-        self, feature_dim: int, slots: int, config: ObjectModelConfig, kernels: tuple[int, ...]
-    ) -> None:
+class ObjectModel(Decoder):
+    def __init__(self, feature_dim: int, slots: int, cfg: AgentConfig) -> None:
         super().__init__()
         self.slots = slots
+        objects = cfg.objects
         self.extractor = MLP(
-            feature_dim + slots, config.latent, config.extractor.layers, config.extractor.units
+            feature_dim + slots, objects.latent, objects.extractor.layers, objects.extractor.units
         )
-        self.decoder = ConvDecoder(config.latent, 5, config.decoder_depth, kernels)
+        self.net = ConvDecoder(objects.latent, 5, objects.decoder_depth, cfg.decoder.cnn_kernels)
+        self.scales = cfg.loss
         self.register_buffer("one_hot", torch.eye(slots), persistent=False)
 
     def latents(self, feature: torch.Tensor) -> torch.Tensor:
@@ -37,8 +37,27 @@ class ObjectModel(nn.Module):
     def decode(self, latents: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(..., slots, latent) -> RGB-D (..., slots, 4, H, W) and mask logits (..., slots, H, W),
         all slots folded into the batch of one decoder call."""
-        out = self.decoder(latents)
+        out = self.net(latents)
         return out[..., :4, :, :], out[..., 4, :, :]
+
+    def loss(
+        self, feature: torch.Tensor, image: torch.Tensor, segmentation: torch.Tensor
+    ) -> LossTerms:
+        rgbd, logits = self.decode(self.latents(feature))
+        return {
+            "mask_loss": (self.scales.mask, mask_loss(logits, segmentation)),
+            "object_recon_loss": (
+                self.scales.object_recon,
+                masked_recon_loss(rgbd, image, segmentation),
+            ),
+        }
+
+    def reconstruct(self, feature: torch.Tensor) -> Reconstruction:
+        """The slots combined by their masks (softmax over slots), and both."""
+        slots, logits = self.decode(self.latents(feature))
+        masks = torch.softmax(logits.float(), dim=-3)
+        image = (masks[..., None, :, :] * slots.float()).sum(-4)
+        return Reconstruction(image, masks, slots)
 
 
 def mask_loss(logits: torch.Tensor, segmentation: torch.Tensor) -> torch.Tensor:

@@ -1,5 +1,5 @@
-"""Dreamer's world model: encoder, RSSM, proprio and reward heads, and either the global
-RGB-D image decoder (Dreamer) or FOCUS's object model."""
+"""Dreamer's world model: encoder, RSSM, proprio and reward heads, and a decoder (`decoders`):
+the global RGB-D image decoder (Dreamer) or FOCUS's object model."""
 
 from __future__ import annotations
 
@@ -9,22 +9,14 @@ import torch
 from torch import nn
 
 from focus.agents.config import AgentConfig
-from focus.agents.object_model import ObjectModel, mask_loss, masked_recon_loss
+from focus.agents.decoders import Decoder, ImageDecoder, Reconstruction
+from focus.agents.object_model import ObjectModel
 from focus.nets.dists import categorical_kl, unit_gaussian_nll
-from focus.nets.layers import MLP, ConvDecoder, ConvEncoder
+from focus.nets.layers import MLP, ConvEncoder
 from focus.nets.rssm import RSSM, State
 
 OBS_KEYS = ("rgb", "depth", "segmentation", "proprio")  # what the model sees of a step
 BATCH_KEYS = (*OBS_KEYS, "action", "reward", "is_first")  # a training batch (`loss`)
-
-
-@dataclass
-class Reconstruction:
-    """What a world model's decoder says about its features, in the model's image space."""
-
-    image: torch.Tensor  # (..., 4, H, W) RGB-D in [-0.5, 0.5]; FOCUS: mask-weighted slots
-    masks: torch.Tensor | None  # FOCUS: (..., slots, H, W) softmax over slots, else None
-    slots: torch.Tensor | None  # FOCUS: (..., slots, 4, H, W) each slot's RGB-D, else None
 
 
 @dataclass
@@ -60,14 +52,11 @@ class WorldModel(nn.Module):
         heads = cfg.heads
         self.proprio_head = MLP(feature, proprio_dim, heads.layers, heads.units)
         self.reward_head = MLP(feature, 1, heads.layers, heads.units).zero_output()
-        self.image_decoder: ConvDecoder | None = None
-        self.objects: ObjectModel | None = None
-        if cfg.world_model == "dreamer":
-            self.image_decoder = ConvDecoder(
-                feature, 4, cfg.decoder.cnn_depth, cfg.decoder.cnn_kernels
-            )
-        else:
-            self.objects = ObjectModel(feature, objects + 1, cfg.objects, cfg.decoder.cnn_kernels)
+        self.decoder: Decoder = (
+            ObjectModel(feature, objects + 1, cfg)
+            if cfg.world_model == "focus"
+            else ImageDecoder(feature, cfg)
+        )
         lo, hi = enc.depth_range
         self.register_buffer("depth_lo", torch.tensor(lo), persistent=False)
         self.register_buffer("depth_hi", torch.tensor(hi), persistent=False)
@@ -115,15 +104,14 @@ class WorldModel(nn.Module):
         )
 
     def reconstruct(self, feature: torch.Tensor) -> Reconstruction:
-        """The decoded image of features (..., F): Dreamer's image decoder, or FOCUS's slots
-        combined by their masks."""
-        if self.image_decoder is not None:
-            return Reconstruction(self.image_decoder(feature), None, None)
-        assert self.objects is not None
-        slots, logits = self.objects.decode(self.objects.latents(feature))
-        masks = torch.softmax(logits.float(), dim=-3)
-        image = (masks[..., None, :, :] * slots.float()).sum(-4)
-        return Reconstruction(image, masks, slots)
+        """The decoded image of features (..., F)."""
+        return self.decoder.reconstruct(feature)
+
+    def compile(self) -> None:
+        """Compiles (torch.compile) the convolutional encoder and decoder, where an update
+        spends most of its compute."""
+        self.cnn.compile()
+        self.decoder.net.compile()
 
     def loss(self, batch: dict[str, torch.Tensor]) -> WorldModelOutput:
         """batch: rgb (B,T,H,W,3) uint8, depth (B,T,H,W,1), segmentation (B,T,H,W), proprio
@@ -139,16 +127,9 @@ class WorldModel(nn.Module):
         reward = unit_gaussian_nll(self.reward(reward_in), batch["reward"], 0).mean()
         metrics = {"kl": kl, "proprio_loss": proprio, "reward_loss": reward}
         loss = kl + cfg.proprio * proprio + cfg.reward * reward
-        if self.image_decoder is not None:
-            image_loss = unit_gaussian_nll(self.image_decoder(feature), image, 3).mean()
-            metrics["image_loss"] = image_loss
-            loss = loss + cfg.image * image_loss
-        else:
-            assert self.objects is not None
-            rgbd, logits = self.objects.decode(self.objects.latents(feature))
-            masks = mask_loss(logits, batch["segmentation"])
-            recon = masked_recon_loss(rgbd, image, batch["segmentation"])
-            metrics.update(mask_loss=masks, object_recon_loss=recon)
-            loss = loss + cfg.mask * masks + cfg.object_recon * recon
+        terms = self.decoder.loss(feature, image, batch["segmentation"])
+        for name, (scale, value) in terms.items():
+            metrics[name] = value
+            loss = loss + scale * value
         metrics["model_loss"] = loss
         return WorldModelOutput(loss=loss, post=post, embed=embed, metrics=metrics)
