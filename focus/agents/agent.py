@@ -1,6 +1,7 @@
-"""The agent shared by FOCUS, Dreamer, P2E and APT: a world model, a `task` actor-critic on
-the predicted reward and, for the explorers, an `expl` actor-critic on an exploration reward.
-Subclasses only say which exploration reward (and any extra module it trains)."""
+"""The agent of FOCUS, Dreamer, P2E and APT: a world model, a `task` actor-critic on the
+predicted reward and, for the explorers, an `expl` actor-critic on an exploration reward.
+The config picks the parts: `world_model` the decoder, `exploration.kind` the reward
+(`focus.agents.exploration`)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import torch
 
 from focus.agents.actor_critic import ActorCritic, frozen
 from focus.agents.config import AgentConfig
+from focus.agents.exploration import EXPLORATIONS, Exploration
 from focus.agents.optim import make_optimizer, optimize
 from focus.agents.world_model import OBS_KEYS, WorldModel, WorldModelOutput
 from focus.nets.rssm import State
@@ -45,33 +47,14 @@ class Agent:
         self.task = ActorCritic(feature, self.action_dim, cfg.ac, cfg.ac.entropy_task)
         self.task.to(self.device)
         self.expl: ActorCritic | None = None
+        self.exploration: Exploration | None = None
         if cfg.exploration.kind != "none":
             self.expl = ActorCritic(feature, self.action_dim, cfg.ac, cfg.ac.entropy_expl)
             self.expl.to(self.device)
-        self.build_extras()
+            self.exploration = EXPLORATIONS[cfg.exploration.kind](self.wm, self.action_dim, cfg)
         if cfg.compile:
             self.wm.compile()
         self.updates = 0
-
-    # Hooks for the exploration agents.
-    def build_extras(self) -> None:
-        """Builds modules beyond the world model and actor-critics (P2E's ensemble)."""
-
-    def exploration_reward(
-        self, features: torch.Tensor, states: State, actions: torch.Tensor
-    ) -> torch.Tensor:
-        raise NotImplementedError(f"{type(self).__name__} has no exploration reward")
-
-    def train_extras(
-        self, post: State, embed: torch.Tensor, batch: dict[str, torch.Tensor]
-    ) -> dict[str, torch.Tensor]:
-        return {}
-
-    def extra_state(self) -> dict:
-        return {}
-
-    def load_extra_state(self, state: dict) -> None:
-        """Restores what `extra_state` saved."""
 
     def autocast(self) -> contextlib.AbstractContextManager:
         if self.amp_dtype is None:
@@ -105,10 +88,11 @@ class Agent:
         with frozen(self.wm), self.autocast():
             task = self.task.update(self.wm.rssm, post, lambda f, s, a: self.wm.reward(f))
             metrics.update({f"task_{k}": v for k, v in task.items()})
-            if self.expl is not None:
-                expl = self.expl.update(self.wm.rssm, post, self.exploration_reward)
+            if self.expl is not None and self.exploration is not None:
+                expl = self.expl.update(self.wm.rssm, post, self.exploration.reward)
                 metrics.update({f"expl_{k}": v for k, v in expl.items()})
-        metrics.update(self.train_extras(post, out.embed, data))
+        if self.exploration is not None:
+            metrics.update(self.exploration.learn(post, out.embed, data))
         self.updates += 1
         return {k: float(v.detach()) for k, v in metrics.items()}
 
@@ -148,7 +132,7 @@ class Agent:
             "task": self.task.state_dict(),
             "task_opt": self.task.optimizer_state(),
             "updates": self.updates,
-            "extras": self.extra_state(),
+            "extras": {} if self.exploration is None else self.exploration.state_dict(),
         }
         if self.expl is not None:
             state["expl"] = self.expl.state_dict()
@@ -166,5 +150,6 @@ class Agent:
         if self.expl is not None:
             self.expl.load_state_dict(state["expl"])
             self.expl.load_optimizer_state(state["expl_opt"])
-        self.load_extra_state(state["extras"])
+        if self.exploration is not None:
+            self.exploration.load_state_dict(state["extras"])
         self.updates = int(state["updates"])

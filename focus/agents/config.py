@@ -1,7 +1,8 @@
 """Agent hyperparameters (SPEC sections 3-6) as typed config, from `config/agents/`.
 
 Resolution order: `base.yaml` <- `<agent>.yaml` <- `<preset>.yaml` (`paper`, `medium` or `small`) <-
-overrides. The paper's values are the defaults in `base.yaml`.
+overrides. The paper's values are the defaults in `base.yaml`. What makes an agent is two keys
+of its file: `world_model` (the decoder) and `exploration.kind` (the exploration reward).
 """
 
 from __future__ import annotations
@@ -105,6 +106,8 @@ class ActorCriticConfig:
 
 @dataclass(frozen=True)
 class ExplorationConfig:
+    # none: Dreamer's task actor everywhere; pbe_objects: FOCUS (needs world_model: focus);
+    # pbe_deter: APT; ensemble: Plan2Explore (focus.agents.exploration)
     kind: Literal["none", "pbe_objects", "pbe_deter", "ensemble"]
     k: PositiveInt
     ensemble: PositiveInt
@@ -114,7 +117,7 @@ class ExplorationConfig:
 @dataclass(frozen=True)
 class AgentConfig:
     name: str
-    world_model: Literal["dreamer", "focus"]
+    world_model: Literal["dreamer", "focus"]  # the decoder: global image or object model
     device: str  # auto | cpu | cuda | cuda:N
     precision: Literal["auto", "fp32", "bf16"]  # auto: bf16 on CUDA, fp32 on CPU
     compile: bool
@@ -163,6 +166,11 @@ def load_agent_config(
         )
     if not config.encoder.depth_range[0] < config.encoder.depth_range[1]:
         raise ConfigError("config key 'encoder.depth_range' must be [low, high] with low < high")
+    if config.exploration.kind == "pbe_objects" and config.world_model != "focus":
+        raise ConfigError(
+            "config key 'exploration.kind' pbe_objects (entropy of object latents) needs "
+            f"world_model: focus, got world_model: {config.world_model}"
+        )
     if config.ac.min_std > config.ac.max_std:
         raise ConfigError(f"config key 'ac.min_std' ({config.ac.min_std}) exceeds 'ac.max_std'")
     return config
