@@ -11,7 +11,6 @@ encoder:
   cnn_kernels: [4, 4, 4, 4]
   mlp: {layers: 4, units: 400}
   depth_range: [0.0, 3.0]
-  object_positions: false
 rssm: {deter: 200, hidden: 200, stoch: 32, classes: 32}
 decoder:
   cnn_depth: 48

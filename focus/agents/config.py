@@ -43,7 +43,6 @@ class EncoderConfig:
     cnn_kernels: tuple[PositiveInt, ...]
     mlp: MLPConfig
     depth_range: tuple[float, float]  # metres; clipped, then scaled to [-0.5, 0.5]
-    object_positions: bool
 
 
 @dataclass(frozen=True)

@@ -55,9 +55,6 @@ class TruncNormalActor:
     def mode(self) -> torch.Tensor:
         return self.normal.mean
 
-    def log_prob(self, x: torch.Tensor) -> torch.Tensor:
-        return self.normal.log_prob(x).sum(-1)
-
     def entropy(self) -> torch.Tensor:
         return self.normal.entropy().sum(-1)
 

@@ -44,12 +44,6 @@ class CsvLog:
         csv.writer(text).writerows(rows[: keep + 1])
         atomic_write(self.path, text.getvalue())
 
-    def rows(self) -> int:
-        if not self.path.exists():
-            return 0
-        with self.path.open(newline="") as f:
-            return max(sum(1 for _ in csv.reader(f)) - 1, 0)
-
 
 class Scalars:
     """TensorBoard scalars; imported lazily so analysis code never needs TensorBoard."""
