@@ -1,10 +1,9 @@
-# Environment settings (SPEC sections 1, 2 and 8). Every key here is validated by
-# focus.envs.config; a profile may override any of them per env.
+# Environment settings (SPEC sections 1, 2 and 8). Every key here is typed and range-checked
+# by focus.envs.config; a profile may override any of them per env.
 common:
   image_size: 64
   action_repeat: 2
   episode_steps: 125          # agent steps; 250 frames at action repeat 2
-  seg_background: last        # segmentation: objects 0..N-1, background N
 
 robosuite:
   areas: {lo: 0.25, hi: 0.4, up_lo: 0.05}
@@ -29,6 +28,7 @@ maniskill:
   camera_name: base_camera
   camera_pose: {eye: [0.3, 0.15, 0.4], target: [-0.05, 0.0, 0.02]}
   reward_mode: normalized_dense
+  dense_reward: null          # TurnFaucet only (ms_faucet)
 
 envs:
   rs_lift:
@@ -47,7 +47,7 @@ envs:
     simulator: maniskill
     task_id: TurnFaucet-v1
     objects: [faucet_handle]
-    faucet_model_id: "5007"
+    model_id: "5007"          # PartNet-Mobility faucet
     spawn_xy: [[0.0, 0.0]]
     tasks: {turn: success}
     # ManiSkill 3.0.1's TurnFaucet has no dense reward: ManiSkill2's shaped one (the paper's),
@@ -59,13 +59,13 @@ envs:
     simulator: maniskill
     task_id: PickSingleYCB-v1
     objects: [banana]
-    ycb_model_id: 011_banana
+    model_id: 011_banana
     spawn_xy: [[0.0, 0.0]]
     tasks: {push: right, lift: up}
   ms_can:
     simulator: maniskill
     task_id: PickSingleYCB-v1
     objects: [master_chef_can]
-    ycb_model_id: 002_master_chef_can
+    model_id: 002_master_chef_can
     spawn_xy: [[0.0, 0.0]]
     tasks: {push: right, lift: up}

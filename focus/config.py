@@ -83,7 +83,7 @@ def _coerce(kind: Any, value: Any, where: str) -> Any:
             bounds.check(result, where)
         return result
     if dataclasses.is_dataclass(kind):
-        return build(kind, value, where)
+        return value if isinstance(value, kind) else build(kind, value, where)
     if origin is tuple:
         args = typing.get_args(kind)
         if not isinstance(value, list | tuple):
@@ -95,7 +95,12 @@ def _coerce(kind: Any, value: Any, where: str) -> Any:
         pairs = enumerate(zip(args, value, strict=True))
         return tuple(_coerce(a, v, f"{where}[{i}]") for i, (a, v) in pairs)
     if origin in (typing.Union, types.UnionType):
-        for option in typing.get_args(kind):
+        options = [o for o in typing.get_args(kind) if o is not type(None)]
+        if value is None and len(options) < len(typing.get_args(kind)):
+            return None
+        if len(options) == 1:  # `X | None` with a value: X's own error names what is wrong
+            return _coerce(options[0], value, where)
+        for option in options:
             try:
                 return _coerce(option, value, where)
             except ConfigError:

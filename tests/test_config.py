@@ -26,7 +26,7 @@ def test_paper_defaults():
     assert (lift.areas.lo, lift.areas.hi, lift.areas.up_lo) == (0.25, 0.4, 0.05)
     can = load_env_config("ms_can")
     assert (can.areas.lo, can.areas.hi, can.areas.up_lo) == (0.4, 0.5, 0.1)
-    assert load_env_config("ms_faucet").sim["faucet_model_id"] == "5007"
+    assert load_env_config("ms_faucet").sim.model_id == "5007"
     assert load_env_config("rs_stack").objects == ("cubeA", "cubeB")
 
 

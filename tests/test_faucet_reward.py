@@ -13,7 +13,9 @@ from focus.errors import ConfigError
 
 @pytest.fixture
 def reward() -> FaucetReward:
-    return FaucetReward(**load_env_config("ms_faucet").sim["dense_reward"])
+    reward = load_env_config("ms_faucet").sim.dense_reward
+    assert reward is not None
+    return reward
 
 
 def test_terms_match_closed_form(reward):

@@ -10,7 +10,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from focus.envs.config import EnvConfig
+from focus.envs.config import YCB_TASK, EnvConfig, ManiSkillSim
 from focus.errors import MissingAssetsError
 
 YCB_DIR = Path("assets") / "mani_skill2_ycb"
@@ -37,11 +37,12 @@ def needs(config: EnvConfig) -> list[AssetNeed]:
     """The assets env `config` loads; none for robosuite envs."""
     if config.simulator != "maniskill":
         return []
-    if "ycb_model_id" in config.sim:
-        model = YCB_DIR / "models" / config.sim["ycb_model_id"]
+    assert isinstance(config.sim, ManiSkillSim)
+    model_id = config.sim.model_id
+    if config.task_id == YCB_TASK:
+        model = YCB_DIR / "models" / model_id
         files = (YCB_INFO, model / "collision.ply", model / "textured.obj")
         return [AssetNeed("ycb", files)]
-    model_id = str(config.sim["faucet_model_id"])
     urdf = FAUCET_DIR / model_id / "mobility_cvx.urdf"
     return [AssetNeed(f"partnet_mobility/{model_id}", (urdf,))]
 

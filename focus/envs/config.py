@@ -1,24 +1,89 @@
-"""Typed environment settings, read from `config/envs.yaml` and validated strictly."""
+"""Typed environment settings, read from `config/envs.yaml` and built strictly with
+`focus.config.build`: every key is checked for its type and range, a typo is an error."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-from focus.config import CONFIG_DIR, merge, read_yaml
+from focus.config import (
+    CONFIG_DIR,
+    NonNegativeFloat,
+    NonNegativeInt,
+    PositiveFloat,
+    PositiveInt,
+    UnitFloat,
+    build,
+    merge,
+    read_yaml,
+)
+from focus.envs.faucet_reward import FaucetReward
 from focus.errors import ConfigError, UnknownEnvError
 
 ENVS_FILE = CONFIG_DIR / "envs.yaml"
+AREA_NAMES = ("up", "far", "close", "left", "right")  # placement areas (SPEC section 8)
+# Sparse task kind -> the area (or flag) its reward asks for.
+TASK_TARGETS = {"push": AREA_NAMES, "lift": AREA_NAMES, "turn": ("success",)}
+# The ManiSkill tasks: one YCB model to pick, or one PartNet faucet to turn.
+YCB_TASK, FAUCET_TASK = "PickSingleYCB-v1", "TurnFaucet-v1"
 
 
 @dataclass(frozen=True)
 class Areas:
     """Placement-area bounds (SPEC section 8), metres from the workspace origin."""
 
-    lo: float
-    hi: float
-    up_lo: float
+    lo: NonNegativeFloat
+    hi: PositiveFloat
+    up_lo: NonNegativeFloat
+
+
+@dataclass(frozen=True)
+class FreeCamera:
+    """A free MuJoCo camera aimed at `lookat` (world coordinates, metres; angles in degrees)."""
+
+    lookat: tuple[float, float, float]
+    distance: PositiveFloat
+    azimuth: float
+    elevation: float
+
+
+@dataclass(frozen=True)
+class RobosuiteSim:
+    control_freq: PositiveInt
+    reward_shaping: bool
+    orientation_gain: UnitFloat  # fraction of the orientation error corrected per frame
+    model_seed: NonNegativeInt  # seeds the model build (Lift's cube size)
+    proprio: tuple[str, ...]  # robosuite observation keys, concatenated
+    camera: FreeCamera
+    visible_geom_groups: tuple[NonNegativeInt, ...]
+    max_scene_geoms: PositiveInt
+
+
+@dataclass(frozen=True)
+class CameraPose:
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ManiSkillSim:
+    control_mode: str
+    robot: str
+    sim_backend: str
+    render_backend: Literal["auto", "gpu", "cpu"]  # auto: gpu with CUDA, else cpu
+    contact_force: PositiveFloat  # N: a finger-object force above this is a contact
+    camera_name: str
+    camera_pose: CameraPose
+    reward_mode: str
+    model_id: str  # the YCB model (PickSingleYCB) or PartNet faucet model (TurnFaucet)
+    dense_reward: FaucetReward | None  # TurnFaucet's shaped reward; None for PickSingleYCB
+
+
+SIM_CONFIGS: dict[str, type[RobosuiteSim] | type[ManiSkillSim]] = {
+    "robosuite": RobosuiteSim,
+    "maniskill": ManiSkillSim,
+}
 
 
 @dataclass(frozen=True)
@@ -26,24 +91,19 @@ class EnvConfig:
     """Everything an environment needs; one instance per env name, overrides applied."""
 
     name: str
-    simulator: str
+    simulator: Literal["robosuite", "maniskill"]
     task_id: str
     objects: tuple[str, ...]
-    spawn_xy: tuple[tuple[float, float], ...]
-    tasks: dict[str, str]
-    image_size: int
-    action_repeat: int
-    episode_steps: int
-    seg_background: str
+    spawn_xy: tuple[tuple[float, float], ...]  # metres from the table centre, per object
+    tasks: dict[str, str]  # sparse task kind -> its area (TASK_TARGETS)
+    image_size: PositiveInt
+    action_repeat: PositiveInt
+    episode_steps: PositiveInt  # agent steps
     areas: Areas
-    sim: dict[str, Any]
+    sim: RobosuiteSim | ManiSkillSim  # the simulator's own settings
 
 
 _TOP_KEYS = {"common", "robosuite", "maniskill", "envs"}
-_COMMON_KEYS = {"image_size", "action_repeat", "episode_steps", "seg_background"}
-_ENV_KEYS = {"simulator", "task_id", "objects", "spawn_xy", "tasks"}
-AREA_NAMES = ("up", "far", "close", "left", "right")  # placement areas (SPEC section 8)
-_TASK_KINDS = {"push", "lift", "turn"}
 
 
 def _load_raw(path: Path) -> dict[str, Any]:
@@ -66,42 +126,38 @@ def load_env_config(name: str, overrides: dict[str, Any] | None = None) -> EnvCo
         raise UnknownEnvError(f"unknown env '{name}'; valid envs: {', '.join(raw['envs'])}")
     env = raw["envs"][name]
     simulator = env.get("simulator")
-    if simulator not in ("robosuite", "maniskill"):
-        raise ConfigError(f"env '{name}': simulator must be robosuite or maniskill")
-    flat = {**raw["common"], **raw[simulator], **env}
-    flat = merge(flat, overrides or {})
-    _validate(name, flat)
-    sim = {k: v for k, v in flat.items() if k not in _COMMON_KEYS | _ENV_KEYS | {"areas"}}
-    return EnvConfig(
-        name=name,
-        simulator=simulator,
-        task_id=flat["task_id"],
-        objects=tuple(flat["objects"]),
-        spawn_xy=tuple(tuple(float(c) for c in xy) for xy in flat["spawn_xy"]),
-        tasks=dict(flat["tasks"]),
-        image_size=int(flat["image_size"]),
-        action_repeat=int(flat["action_repeat"]),
-        episode_steps=int(flat["episode_steps"]),
-        seg_background=flat["seg_background"],
-        areas=Areas(**{f.name: float(flat["areas"][f.name]) for f in fields(Areas)}),
-        sim=sim,
-    )
+    if simulator not in SIM_CONFIGS:
+        raise ConfigError(f"env '{name}': simulator must be one of {', '.join(SIM_CONFIGS)}")
+    flat = merge({**raw["common"], **raw[simulator], **env}, overrides or {})
+    sim_keys = {f.name for f in fields(SIM_CONFIGS[simulator])}
+    sim = build(SIM_CONFIGS[simulator], {k: v for k, v in flat.items() if k in sim_keys}, name)
+    top = {k: v for k, v in flat.items() if k not in sim_keys}
+    config = build(EnvConfig, {**top, "name": name, "sim": sim}, name)
+    _check(config)
+    return config
 
 
-def _validate(name: str, flat: dict[str, Any]) -> None:
+def _check(config: EnvConfig) -> None:
+    """What types alone do not say."""
+
     def need(cond: bool, message: str) -> None:
         if not cond:
-            raise ConfigError(f"env '{name}': {message}")
+            raise ConfigError(f"env '{config.name}': {message}")
 
-    for key in ("image_size", "action_repeat", "episode_steps"):
-        need(isinstance(flat[key], int) and flat[key] > 0, f"{key} must be a positive integer")
-    need(flat["seg_background"] == "last", "seg_background must be 'last' (objects 0..N-1)")
-    objects = flat["objects"]
-    need(isinstance(objects, list) and len(objects) > 0, "objects must be a non-empty list")
-    need(len(flat["spawn_xy"]) == len(objects), "spawn_xy needs one [x, y] per object")
-    need(set(flat["areas"]) == {"lo", "hi", "up_lo"}, "areas needs exactly lo, hi, up_lo")
-    need(flat["areas"]["lo"] < flat["areas"]["hi"], "areas.lo must be below areas.hi")
-    for task, area in flat["tasks"].items():
-        need(task in _TASK_KINDS, f"task '{task}' is not one of {sorted(_TASK_KINDS)}")
-        allowed = {"success"} if task == "turn" else set(AREA_NAMES)
-        need(area in allowed, f"task '{task}' area '{area}' is not one of {sorted(allowed)}")
+    need(len(config.objects) > 0, "objects must be a non-empty list")
+    need(len(config.spawn_xy) == len(config.objects), "spawn_xy needs one [x, y] per object")
+    need(config.areas.lo < config.areas.hi, "areas.lo must be below areas.hi")
+    for task, target in config.tasks.items():
+        need(task in TASK_TARGETS, f"task '{task}' is not one of {sorted(TASK_TARGETS)}")
+        allowed = TASK_TARGETS[task]
+        need(target in allowed, f"task '{task}' area '{target}' is not one of {sorted(allowed)}")
+    if isinstance(config.sim, ManiSkillSim):
+        need(
+            config.task_id in (YCB_TASK, FAUCET_TASK),
+            f"task_id must be {YCB_TASK} or {FAUCET_TASK}",
+        )
+        faucet = config.task_id == FAUCET_TASK
+        need(
+            (config.sim.dense_reward is not None) == faucet,
+            f"dense_reward must be set for {FAUCET_TASK} and only for it",
+        )

@@ -9,20 +9,24 @@ progress towards it since the previous frame; success pays a fixed reward instea
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import torch
+from focus.config import NonNegativeFloat, PositiveFloat, PositiveInt
+
+if TYPE_CHECKING:  # tensor methods only: the env config imports this module without torch
+    import torch
 
 
 @dataclass(frozen=True)
 class FaucetReward:
     """Term scales and weights (config/envs.yaml, `ms_faucet.dense_reward`)."""
 
-    reach_scale: float  # 1/m inside tanh: reach = 1 - tanh(reach_scale * distance)
-    angle_scale: float  # 1/rad inside tanh, for the turn and progress terms
-    turn_weight: float
-    progress_weight: float
-    success: float  # the reward on success, and the normaliser of the normalised reward
-    points: int  # surface points sampled per link for the finger-handle distance
+    reach_scale: PositiveFloat  # 1/m inside tanh: reach = 1 - tanh(reach_scale * distance)
+    angle_scale: PositiveFloat  # 1/rad inside tanh, for the turn and progress terms
+    turn_weight: NonNegativeFloat
+    progress_weight: NonNegativeFloat
+    success: PositiveFloat  # the reward on success, and the normaliser of the normalised reward
+    points: PositiveInt  # surface points sampled per link for the finger-handle distance
 
     def __call__(
         self,

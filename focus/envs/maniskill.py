@@ -14,7 +14,7 @@ import numpy as np
 
 from focus.envs.assets import check_assets
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
-from focus.envs.config import EnvConfig
+from focus.envs.config import FAUCET_TASK, YCB_TASK, EnvConfig, ManiSkillSim
 from focus.envs.faucet_reward import FaucetReward, min_distance, transform
 from focus.envs.simlogs import quiet_logger
 
@@ -23,11 +23,12 @@ _IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
 _MM_PER_M = 1000.0
 # ManiSkill's Panda gripper opens at +1 and closes at -1; the env layer closes at +1.
 _GRIPPER_FLIP = np.array([1.0, 1.0, 1.0, -1.0])
-_REGISTERED: dict[str, type] = {}
+_REGISTERED: dict[str, str] = {}
 
 
-def _fixed_pose_envs() -> dict[str, type]:
-    """Registers (once) the ManiSkill subclasses that spawn one model at a fixed pose."""
+def _fixed_pose_envs() -> dict[str, str]:
+    """Registers (once) the ManiSkill subclasses that spawn one model at a fixed pose; maps
+    each task id of the config to its subclass's id."""
     if _REGISTERED:
         return _REGISTERED
     import torch
@@ -72,12 +73,12 @@ def _fixed_pose_envs() -> dict[str, type]:
             *args,
             model_id: str,
             spawn_xy: tuple[float, float],
-            dense_reward: dict[str, float] | None = None,
+            dense_reward: FaucetReward | None = None,
             **kwargs,
         ):
             self.focus_model_id = model_id
             self.focus_spawn_xy = spawn_xy
-            self.focus_reward = FaucetReward(**dense_reward) if dense_reward else None
+            self.focus_reward = dense_reward
             self.focus_points: tuple[torch.Tensor, ...] | None = None
             super().__init__(*args, **kwargs)
 
@@ -157,7 +158,7 @@ def _fixed_pose_envs() -> dict[str, type]:
             reward = self.compute_dense_reward(obs, action, info)
             return reward / self.focus_reward.success
 
-    _REGISTERED.update(ycb="FocusPickSingleYCB-v1", faucet="FocusTurnFaucet-v1")
+    _REGISTERED.update({YCB_TASK: "FocusPickSingleYCB-v1", FAUCET_TASK: "FocusTurnFaucet-v1"})
     return _REGISTERED
 
 
@@ -169,37 +170,35 @@ class ManiSkillBackend(SimBackend):
         from mani_skill.utils import sapien_utils
 
         sim = config.sim
+        assert isinstance(sim, ManiSkillSim)
         self._torch = torch
-        kind = "ycb" if "ycb_model_id" in sim else "faucet"
-        env_id = _fixed_pose_envs()[kind]
-        model_id = sim["ycb_model_id"] if kind == "ycb" else str(sim["faucet_model_id"])
-        render_backend = sim["render_backend"]
+        faucet = config.task_id == FAUCET_TASK
+        render_backend = sim.render_backend
         if render_backend == "auto":
             render_backend = "gpu" if torch.cuda.is_available() else "cpu"
         camera: dict[str, Any] = {"width": config.image_size, "height": config.image_size}
-        if "camera_pose" in sim:
-            pose = sapien_utils.look_at(sim["camera_pose"]["eye"], sim["camera_pose"]["target"])
-            camera[sim["camera_name"]] = {"pose": pose}
-        extra = {} if kind == "ycb" else {"dense_reward": sim.get("dense_reward")}
+        pose = sapien_utils.look_at(list(sim.camera_pose.eye), list(sim.camera_pose.target))
+        camera[sim.camera_name] = {"pose": pose}
+        extra = {"dense_reward": sim.dense_reward} if faucet else {}
         self._env = gym.make(
-            env_id,
-            model_id=model_id,
+            _fixed_pose_envs()[config.task_id],
+            model_id=sim.model_id,
             spawn_xy=config.spawn_xy[0],
             **extra,
             obs_mode="rgb+depth+segmentation",
-            control_mode=sim["control_mode"],
-            reward_mode=sim["reward_mode"],
-            robot_uids=sim["robot"],
-            sim_backend=sim["sim_backend"],
+            control_mode=sim.control_mode,
+            reward_mode=sim.reward_mode,
+            robot_uids=sim.robot,
+            sim_backend=sim.sim_backend,
             render_backend=render_backend,
             num_envs=1,
             reconfiguration_freq=0,
             sensor_configs=camera,
         ).unwrapped
         env = self._env
-        self._camera = sim["camera_name"]
-        self._contact_force = float(sim["contact_force"])
-        self.movable = kind == "ycb"
+        self._camera = sim.camera_name
+        self._contact_force = sim.contact_force
+        self.movable = not faucet
         self._target = env._objs[0] if self.movable else env.target_switch_link
         self._fingers = (env.agent.finger1_link, env.agent.finger2_link)
         self._info: dict[str, Any] = {}

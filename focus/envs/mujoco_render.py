@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import atexit
 import weakref
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
+from focus.envs.config import FreeCamera
 
 # Geom group that holds the objects' visible geoms, so the second pass can draw them alone.
 OBJECT_GROUP = 5
@@ -28,16 +29,6 @@ _EFFECT_FLAGS = (
     mujoco.mjtRndFlag.mjRND_REFLECTION,
     mujoco.mjtRndFlag.mjRND_SKYBOX,
 )
-
-
-@dataclass(frozen=True)
-class FreeCamera:
-    """A free MuJoCo camera aimed at `lookat` (world coordinates, metres; angles in degrees)."""
-
-    lookat: tuple[float, float, float]
-    distance: float
-    azimuth: float
-    elevation: float
 
 
 class MujocoRenderer:

@@ -11,7 +11,7 @@ from importlib.metadata import version
 import numpy as np
 
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
-from focus.envs.config import EnvConfig
+from focus.envs.config import EnvConfig, RobosuiteSim
 from focus.envs.gl import select_mujoco_gl
 from focus.envs.simlogs import quiet_logger
 
@@ -24,7 +24,7 @@ import robosuite  # noqa: E402
 from robosuite.controllers import load_composite_controller_config  # noqa: E402
 from robosuite.utils.transform_utils import mat2quat, quat2axisangle  # noqa: E402
 
-from focus.envs.mujoco_render import FreeCamera, MujocoRenderer  # noqa: E402
+from focus.envs.mujoco_render import MujocoRenderer  # noqa: E402
 
 _ARM = "right"
 _IDENTITY_QUAT_WXYZ = np.array([1.0, 0.0, 0.0, 0.0])
@@ -35,6 +35,7 @@ class RobosuiteBackend(SimBackend):
 
     def __init__(self, config: EnvConfig) -> None:
         sim = config.sim
+        assert isinstance(sim, RobosuiteSim)
         controller = load_composite_controller_config(controller="BASIC", robot="Panda")
         self._env = robosuite.make(
             config.task_id,
@@ -43,12 +44,12 @@ class RobosuiteBackend(SimBackend):
             has_renderer=False,
             has_offscreen_renderer=False,
             use_camera_obs=False,
-            reward_shaping=sim["reward_shaping"],
-            control_freq=sim["control_freq"],
+            reward_shaping=sim.reward_shaping,
+            control_freq=sim.control_freq,
             horizon=config.episode_steps * config.action_repeat + 1,
             ignore_done=True,
             hard_reset=False,
-            seed=int(sim["model_seed"]),
+            seed=sim.model_seed,
         )
         env = self._env
         self._robot = env.robots[0]
@@ -56,8 +57,8 @@ class RobosuiteBackend(SimBackend):
         self._controller = self._robot.part_controllers[_ARM]
         self._objects = [getattr(env, name) for name in config.objects]
         self._spawn_xy = np.asarray(config.spawn_xy, dtype=np.float64)
-        self._proprio_keys = list(sim["proprio"])
-        self._orientation_gain = float(sim["orientation_gain"])
+        self._proprio_keys = list(sim.proprio)
+        self._orientation_gain = sim.orientation_gain
         model = env.sim.model
         self._object_bodies = [model.body_name2id(obj.root_body) for obj in self._objects]
         self._base_body = model.body_name2id(self._robot.robot_model.root_body)
@@ -65,20 +66,14 @@ class RobosuiteBackend(SimBackend):
         self._origin = np.asarray(env.model.mujoco_arena.table_top_abs, dtype=np.float64)
         self._last_obs = env.reset()
         self.proprio_dim = int(sum(np.size(self._last_obs[k]) for k in self._proprio_keys))
-        camera = sim["camera"]
         self._renderer = MujocoRenderer(
             model._model,
-            FreeCamera(
-                lookat=tuple(camera["lookat"]),
-                distance=float(camera["distance"]),
-                azimuth=float(camera["azimuth"]),
-                elevation=float(camera["elevation"]),
-            ),
+            sim.camera,
             size=config.image_size,
             geom_object=self._geom_objects(model._model),
             background=len(self._objects),
-            max_geoms=int(sim["max_scene_geoms"]),
-            visible_groups=tuple(sim["visible_geom_groups"]),
+            max_geoms=sim.max_scene_geoms,
+            visible_groups=sim.visible_geom_groups,
         )
         self._reference_ori = np.eye(3)
 
