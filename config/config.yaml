@@ -1,5 +1,6 @@
 # Default pipeline profile `quick`: the whole pipeline on a laptop CPU (~30 min on 2 cores),
 # on the envs that need no downloaded assets, with the `small` agents. NOT the paper's scale.
+# The base of the overlays config/ci.yaml and config/paper.yaml (`--configfile`).
 profile: quick                 # run settings: config/runs/quick.yaml
 scale: >-
   QUICK SCALE: a few thousand frames per run, one seed, small agents, robosuite envs only.
@@ -17,6 +18,8 @@ probe:
   # its budget: `probe` in config/runs/<profile>.yaml
 recon:
   envs: [rs_lift, rs_stack]
+# Why this profile leaves an env out (the report's n/a cells say it). An overlay cannot drop
+# a key of this mapping, so the Snakefile keeps only the notes of envs the run leaves out.
 env_notes:
   ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
   ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"

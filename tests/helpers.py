@@ -1,6 +1,7 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
 rotation of objects left at rest after a known turn; measure the gripper's response; run the
-`focus` command, optionally killed (SIGKILL) inside a chosen write."""
+`focus` command, optionally killed (SIGKILL) inside a chosen write; read a pipeline profile as
+Snakemake merges it."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from focus.envs.base import ObjectCentricEnv
 from focus.envs.metrics import EpisodeMetrics, rotation_angle
@@ -107,3 +109,13 @@ def focus_process(arguments: list[str], kill_at: tuple[str, int] | None = None, 
     return subprocess.run(
         command + arguments, capture_output=True, text=True, cwd=cwd, env=env, check=False
     )
+
+
+def pipeline_config(profile: str) -> dict[str, Any]:
+    """The pipeline config a run of `profile` (a file under config/) sees: the overlay merged
+    over config/config.yaml by Snakemake's own merge, as `--configfile` does."""
+    from snakemake.utils import update_config
+
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    update_config(config, yaml.safe_load((ROOT / "config" / profile).read_text()))
+    return config

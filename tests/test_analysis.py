@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from helpers import pipeline_config
 
 from focus.analysis import published, stages
 from focus.analysis.figures import AGENT_COLOURS
@@ -41,7 +42,7 @@ def _episode(frame: int, found: float, contact: float, ret: float = 0.0) -> dict
 
 
 def _scope(tmp_path: Path, seeds: list[int]):
-    config = yaml.safe_load((Path(__file__).parents[1] / "config" / "ci.yaml").read_text())
+    config = pipeline_config("ci.yaml")
     config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=seeds)
     scope_file = tmp_path / "scope.yaml"
     scope_file.write_text(yaml.safe_dump(config))

@@ -12,7 +12,7 @@ import venv
 from pathlib import Path
 
 import pytest
-import yaml
+from helpers import pipeline_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -107,7 +107,7 @@ def test_every_command_of_the_paper_plan_runs_in_the_image():
     )
     assert result.returncode == 0, result.stderr[-3000:]
     rules = json.loads(result.stdout.strip().splitlines()[-1])
-    image = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())["container"]
+    image = pipeline_config("paper.yaml")["container"]
     assert {"explore", "adapt", "dense", "figures", "report"} <= {r["rule"] for r in rules}
     for rule in rules:
         if rule["run"]:

@@ -9,10 +9,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
-import yaml
+from helpers import pipeline_config
 
 from focus.agents.config import AGENT_NAMES, CONTROL
+from focus.analysis import published
+from focus.runner.config import load_run_config
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
@@ -67,12 +70,13 @@ def test_paper_profile_plans_every_job(tmp_path):
     assert " gpu=0," in job(CONTROL) and " gpu=1," in job("apt")
 
 
-@pytest.mark.parametrize("profile", ["config/config.yaml", "config/paper.yaml", "config/ci.yaml"])
+@pytest.mark.parametrize("profile", ["config.yaml", "paper.yaml", "ci.yaml"])
 def test_control_adds_one_explore_job_per_env_and_seed(profile, tmp_path):
-    where = ["--configfile", profile, "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]
+    where = ["--configfile", f"config/{profile}"]
+    where += ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]
     with_control = _job_counts(_snakemake("-n", *where).stdout)
     without = _job_counts(_snakemake("-n", *where, "controls=[]").stdout)
-    config = yaml.safe_load((ROOT / profile).read_text())
+    config = pipeline_config(profile)
     assert config["controls"] == [CONTROL]
     added = len(config["envs"]) * len(config["seeds"])
     assert with_control["explore"] == without["explore"] + added
@@ -81,10 +85,19 @@ def test_control_adds_one_explore_job_per_env_and_seed(profile, tmp_path):
         assert with_control[rule] == without[rule]
 
 
-def test_schema_names_the_package_agents_and_control():
-    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
-    assert tuple(schema["definitions"]["agent"]["enum"]) == AGENT_NAMES
-    assert schema["definitions"]["control"]["enum"] == [CONTROL]
+@pytest.mark.parametrize(
+    ("override", "key", "unknown", "valid"),
+    [
+        ("agents=[focus, dreamr]", "agents", "dreamr", AGENT_NAMES),
+        ("dense={agents: [ap]}", "dense.agents", "ap", AGENT_NAMES),
+        ("controls=[zero]", "controls", "zero", (CONTROL,)),
+    ],
+)
+def test_unknown_agent_names_stop_the_plan_naming_them(override, key, unknown, valid, tmp_path):
+    result = _snakemake("-n", "--config", f"results={tmp_path}/r", override, check=False)
+    assert result.returncode != 0
+    message = f"config key '{key}': unknown ['{unknown}']; valid: {', '.join(valid)}"
+    assert message in result.stdout + result.stderr
 
 
 def test_default_profile_plans_the_whole_pipeline(tmp_path):
@@ -102,10 +115,42 @@ def test_schema_violation_names_the_key(tmp_path):
     result = _snakemake("-n", "--configfile", str(bad), check=False)
     assert result.returncode != 0
     assert "sedes" in result.stdout + result.stderr
-    wrong = (ROOT / "config" / "ci.yaml").read_text().replace("seeds: [0]", "seeds: [-1]")
-    bad.write_text(wrong)
+    bad.write_text((ROOT / "config" / "ci.yaml").read_text() + "seeds: [-1]\n")
     result = _snakemake("-n", "--configfile", str(bad), check=False)
     assert result.returncode != 0 and "seeds" in result.stdout + result.stderr
+
+
+def _assert_our_cells(config: dict, reports: Path) -> None:
+    """Every planned run finished at its budget, and every cell of ours in Tables 1 and 2
+    (planned env x explorer) has status ok over all seeds; the probe and recon have rows."""
+    budgets = load_run_config(config["profile"])
+    runs = pd.read_csv(reports / "data" / "runs.csv", keep_default_na=False)
+    explorers = config["agents"] + config["controls"]
+
+    def runs_of(stage: str, envs: list[str], agents: list[str]) -> set[tuple]:
+        return {(stage, e, a, s) for e in envs for a in agents for s in config["seeds"]}
+
+    planned = runs_of("explore", config["envs"], explorers)
+    planned |= runs_of("adapt", config["envs"], config["agents"])  # rs_lift: one task
+    planned |= runs_of("dense", config["dense"]["envs"], config["dense"]["agents"])
+    assert set(zip(runs.stage, runs.env, runs.agent, runs.seed, strict=True)) == planned
+    for stage in ("explore", "adapt", "dense"):
+        assert (runs[runs.stage == stage].frames >= getattr(budgets, stage).frames).all(), stage
+    tables = reports / "tables"
+    t1 = pd.read_csv(tables / "table1_sparse_found.csv", keep_default_na=False)
+    ours = t1[t1.env.isin(config["envs"]) & t1.agent.isin(explorers)]
+    assert len(ours) == len(explorers) * len(config["envs"])  # rs_lift has one task
+    assert (ours.status == "ok").all() and (ours.seeds == len(config["seeds"])).all(), ours
+    t2 = pd.read_csv(tables / "table2_exploration.csv", keep_default_na=False)
+    ours = t2[t2.env.isin(config["envs"]) & t2.agent.isin(explorers)]
+    assert len(ours) == len(explorers) * len(published.TABLE2_METRICS)
+    assert (ours.status == "ok").all(), ours[ours.status != "ok"]
+    data = reports / "data"
+    assert set(pd.read_csv(data / "probe_runs.csv").env) == set(config["probe"]["envs"])
+    recon = pd.read_csv(data / "recon_errors.csv")
+    assert set(zip(recon.env, recon.model, strict=True)) >= {
+        (e, m) for e in config["recon"]["envs"] for m in ("focus", "dreamer")
+    }
 
 
 @pytest.mark.slow
@@ -126,13 +171,15 @@ def test_ci_profile_end_to_end(tmp_path):
     for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
         for ext in ("png", "pdf"):
             assert (reports / "figures" / f"{name}.{ext}").stat().st_size > 1000
+    _assert_our_cells(pipeline_config("ci.yaml"), reports)
     report = (reports / "REPORT.md").read_text()
     assert "## World-model probe" in report and "| rs_lift | cube |" in report
     assert "- rs_lift: preset `small`, 6 updates" in report
-    assert "CI SCALE" in report and "| FOCUS | RedCube Push | 0.67 |" in report
-    assert re.search(
-        r"\| Random \(our control\) \| RedCube Push \| — \| \d+\.\d\d ± 0\.00 \(n=1\) \|", report
-    )
+    assert "CI SCALE" in report
+    for agent in published.ROWS:  # the paper's value (— for the control), then ours
+        label = re.escape(published.AGENT_LABELS[agent])
+        cell = rf"\| {label} \| RedCube Push \| [^|]+ \| \d+\.\d\d ± 0\.00 \(n=1\) \|"
+        assert re.search(cell, report), agent
     assert "| Red cube | contact | " in report.split("## Against the random control")[1]
     assert "env not in the `ci` profile" in report  # e.g. the ManiSkill cells
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr

@@ -26,6 +26,8 @@ from focus.config import (
 from focus.errors import ConfigError
 
 AGENTS_DIR = CONFIG_DIR / "agents"
+# The one list of agents (config/agents/<name>.yaml); the CLI, the analysis and the workflow
+# (workflow/rules/common.smk) read it from here. Importing this module needs no torch.
 AGENT_NAMES = ("focus", "dreamer", "p2e", "apt")
 CONTROL = "random"  # explore stage only: uniform random actions, no config, no updates
 PRESETS = ("paper", "medium", "small")
@@ -142,6 +144,12 @@ def _lambda_key(data: dict[str, Any]) -> dict[str, Any]:
     return {**data, "ac": ac}
 
 
+def agent_config_files(name: str, preset: str) -> tuple[str, ...]:
+    """The files of config/agents/ that resolve agent `name` at size `preset`, in merge order
+    (the workflow declares them as the agent's inputs)."""
+    return ("base.yaml", f"{name}.yaml", f"{preset}.yaml")
+
+
 def load_agent_config(
     name: str, preset: str = "paper", overrides: dict[str, Any] | None = None
 ) -> AgentConfig:
@@ -152,10 +160,10 @@ def load_agent_config(
         )
     if preset not in PRESETS:
         raise ConfigError(f"unknown size preset '{preset}'; valid presets: {', '.join(PRESETS)}")
-    data = read_yaml(AGENTS_DIR / "base.yaml")
-    for layer in (read_yaml(AGENTS_DIR / f"{name}.yaml"), read_yaml(AGENTS_DIR / f"{preset}.yaml")):
+    base, *layers = (read_yaml(AGENTS_DIR / f) for f in agent_config_files(name, preset))
+    data = base
+    for layer in (*layers, overrides or {}):
         data = merge(data, layer)
-    data = merge(data, overrides or {})
     config = build(AgentConfig, _lambda_key(data))
     if config.name != name:
         raise ConfigError(f"config/agents/{name}.yaml must set name: {name}")

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import math
 
-AGENTS = ("focus", "dreamer", "p2e", "apt")
-CONTROL = "random"  # uniform random actions (focus/agents/control.py); not in the paper
+from focus.agents.config import AGENT_NAMES as AGENTS
+from focus.agents.config import CONTROL  # uniform random actions; not in the paper
+
 ROWS = (*AGENTS, CONTROL)
 AGENT_LABELS = {
     "focus": "FOCUS",

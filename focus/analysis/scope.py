@@ -8,6 +8,8 @@ from pathlib import Path
 
 import yaml
 
+from focus.errors import FocusError
+
 
 @dataclass(frozen=True)
 class Scope:
@@ -33,18 +35,25 @@ class Scope:
 
 
 def load_scope(path: Path) -> Scope:
-    """From a pipeline config (config/config.yaml, paper.yaml, ci.yaml)."""
+    """From a whole pipeline config: config/config.yaml, or the effective config of a run
+    (`results/pipeline_config.yaml`, written by the workflow's scope rule)."""
     data = yaml.safe_load(Path(path).read_text())
-    return Scope(
-        profile=data["profile"],
-        scale=data["scale"],
-        envs=tuple(data["envs"]),
-        agents=tuple(data["agents"]),
-        controls=tuple(data["controls"]),
-        seeds=tuple(data["seeds"]),
-        dense_envs=tuple(data["dense"]["envs"]),
-        dense_agents=tuple(data["dense"]["agents"]),
-        probe_envs=tuple(data["probe"]["envs"]),
-        recon_envs=tuple(data["recon"]["envs"]),
-        env_notes=dict(data.get("env_notes") or {}),
-    )
+    try:
+        return Scope(
+            profile=data["profile"],
+            scale=data["scale"],
+            envs=tuple(data["envs"]),
+            agents=tuple(data["agents"]),
+            controls=tuple(data["controls"]),
+            seeds=tuple(data["seeds"]),
+            dense_envs=tuple(data["dense"]["envs"]),
+            dense_agents=tuple(data["dense"]["agents"]),
+            probe_envs=tuple(data["probe"]["envs"]),
+            recon_envs=tuple(data["recon"]["envs"]),
+            env_notes=dict(data["env_notes"]),
+        )
+    except KeyError as err:
+        raise FocusError(
+            f"{path} has no key {err}: an overlay such as config/ci.yaml holds only what "
+            "differs from config/config.yaml; pass the run's results/pipeline_config.yaml"
+        ) from err

@@ -29,10 +29,9 @@ from focus.data import Replay
 from focus.errors import FocusError
 from focus.probe import metrics as pm
 from focus.probe.dataset import load_split, motion_keys
+from focus.runner.config import PROBE_MODELS as MODELS
 from focus.runner.config import ProbeConfig
 from focus.runner.logging import CsvLog, Progress
-
-MODELS = ("focus", "dreamer")
 
 
 @dataclass

@@ -20,6 +20,7 @@ from focus.config import (
 from focus.errors import ConfigError
 
 RUNS_DIR = CONFIG_DIR / "runs"
+PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe trains
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,10 @@ from pathlib import Path
 import yaml
 
 sys.path.insert(0, workflow.basedir)
+# Names, file orders and code lists from the package itself (modules that need no torch: the
+# orchestrator's environment has none), so the workflow never keeps its own copy.
+from focus.agents.config import AGENT_NAMES, CONTROL, agent_config_files
+from focus.runner.config import PROBE_MODELS
 from focus.runner.rundir import training_code  # standard library only
 
 RESULTS = config["results"]
@@ -20,10 +24,20 @@ ENV_TASKS = {
     for name, block in yaml.safe_load(open("config/envs.yaml"))["envs"].items()
 }
 SEEDS = config["seeds"]
-# The names a profile may use, from the schema that validates it.
-NAMES = yaml.safe_load(open("workflow/schemas/config.schema.yaml"))["definitions"]
-AGENT_NAMES = NAMES["agent"]["enum"]
-CONTROL_NAMES = NAMES["control"]["enum"]
+CONTROL_NAMES = (CONTROL,)
+
+
+def check_names(key, names, valid):
+    """The schema checks a profile's types; the names of agents and controls are checked here,
+    against the package's own list."""
+    unknown = [name for name in names if name not in valid]
+    if unknown:
+        raise ValueError(f"config key '{key}': unknown {unknown}; valid: {', '.join(valid)}")
+
+
+check_names("agents", config["agents"], AGENT_NAMES)
+check_names("dense.agents", config["dense"]["agents"], AGENT_NAMES)
+check_names("controls", config["controls"], CONTROL_NAMES)
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
 
@@ -43,23 +57,20 @@ PROBE_DATA_CODE = [
     "focus/runner/config.py",
 ]
 PROBE_CODE = sorted(glob.glob("focus/probe/*.py"))
-PROBE_AGENT_CONFIGS = [
-    "config/agents/base.yaml",
-    "config/agents/focus.yaml",
-    "config/agents/dreamer.yaml",
-    f"config/agents/{PROBE_PRESET}.yaml",
-]
+PROBE_AGENT_CONFIGS = sorted(
+    {
+        f"config/agents/{name}"
+        for model in PROBE_MODELS
+        for name in agent_config_files(model, PROBE_PRESET)
+    }
+)
 
 
 def agent_configs(wildcards):
     """The config files that resolve one agent's hyperparameters (none for a control)."""
     if wildcards.agent in CONTROL_NAMES:
         return []
-    return [
-        "config/agents/base.yaml",
-        f"config/agents/{wildcards.agent}.yaml",
-        f"config/agents/{AGENT_PRESET}.yaml",
-    ]
+    return [f"config/agents/{name}" for name in agent_config_files(wildcards.agent, AGENT_PRESET)]
 
 
 def run_dir(stage, *parts):

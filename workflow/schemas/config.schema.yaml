@@ -5,8 +5,10 @@ additionalProperties: false
 required: [profile, scale, envs, agents, controls, seeds, dense, probe, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
-  agent: {type: string, enum: [focus, dreamer, p2e, apt]}
-  control: {type: string, enum: [random], description: "explore stage only: no model, no updates"}
+  # Names are checked by workflow/rules/common.smk against the package's own list
+  # (focus.agents.config.AGENT_NAMES and CONTROL), so that list is the only one.
+  agent: {type: string, description: "an agent of focus.agents.config.AGENT_NAMES"}
+  control: {type: string, description: "explore stage only: no model, no updates"}
   resources:
     type: object
     additionalProperties: false
