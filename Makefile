@@ -14,6 +14,8 @@ test: setup
 lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/snakefmt --check Snakefile workflow/
+	PATH=$(abspath $(VENV))/bin:$$PATH snakemake --lint
 
 reproduce: setup
 	PATH=$(abspath $(VENV))/bin:$$PATH snakemake --cores all

@@ -28,10 +28,11 @@ shell.prefix(
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/envcheck.smk"
-include: "workflow/rules/dense.smk"
-include: "workflow/rules/explore.smk"
+include: "workflow/rules/explore_dense.smk"
 include: "workflow/rules/adapt.smk"
 include: "workflow/rules/probe.smk"
+include: "workflow/rules/recon.smk"
+include: "workflow/rules/scope.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"

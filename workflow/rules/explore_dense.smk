@@ -1,0 +1,32 @@
+# The explore and dense stages: one rule shape, one job per (env, agent, seed), a fresh run
+# (adapt.smk continues one). Only explore admits the controls, whose jobs ask for no GPU.
+# Only summary.json is declared: the run directory's checkpoints stay when a job is killed,
+# and a rerun resumes from them.
+for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT_NAMES)):
+
+    rule:
+        name:
+            stage
+        wildcard_constraints:
+            agent="|".join(runners),
+        input:
+            RUN_CONFIG,
+            "config/envs.yaml",
+            agent_configs,
+            TRAIN_CODE,
+        output:
+            run_dir(stage, "{env}", "{agent}", "seed{seed}", "summary.json"),
+        params:
+            run_dir=lambda wildcards, output: os.path.dirname(output[0]),
+            profile=PROFILE,
+        log:
+            f"{RESULTS}/logs/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
+        threads: TRAIN["threads"]
+        resources:
+            gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],
+            mem_mb=TRAIN["mem_mb"],
+            runtime=TRAIN["runtime"],
+        shell:
+            f"OMP_NUM_THREADS={{threads}} focus {stage} --env {{wildcards.env}} "
+            "--agent {wildcards.agent} --seed {wildcards.seed} --profile {params.profile} "
+            "--run-dir {params.run_dir} > {log} 2>&1"

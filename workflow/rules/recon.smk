@@ -1,0 +1,24 @@
+rule recon:
+    """Reconstructions of the probe's held-out interaction episodes by the FOCUS and Dreamer
+    exploration runs (first seed), with per-object masked errors on moved frames."""
+    input:
+        focus=run_dir("explore", "{env}", "focus", f"seed{SEEDS[0]}", "summary.json"),
+        dreamer=run_dir("explore", "{env}", "dreamer", f"seed{SEEDS[0]}", "summary.json"),
+        data=rules.probe_data.output[0],
+        code=TRAIN_CODE + PROBE_CODE,
+    output:
+        errors=f"{RESULTS}/recon/{{env}}/recon_error.csv",
+        image=f"{RESULTS}/recon/{{env}}/recon.png",
+    params:
+        focus_run=lambda wildcards, input: input.focus.rsplit("/", 1)[0],
+        dreamer_run=lambda wildcards, input: input.dreamer.rsplit("/", 1)[0],
+    log:
+        f"{RESULTS}/logs/recon/{{env}}.log",
+    threads: LIGHT["threads"]
+    resources:
+        mem_mb=LIGHT["mem_mb"],
+        runtime=LIGHT["runtime"],
+    shell:
+        "OMP_NUM_THREADS={threads} focus recon --env {wildcards.env} "
+        "--focus-run {params.focus_run} --dreamer-run {params.dreamer_run} "
+        "--data $(dirname {input.data}) --out $(dirname {output.errors}) > {log} 2>&1"
