@@ -17,6 +17,7 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
         output:
             run_dir(stage, "{env}", "{agent}", "seed{seed}", "summary.json"),
         params:
+            stage=stage,
             run_dir=lambda wildcards, output: os.path.dirname(output[0]),
             profile=PROFILE,
         log:
@@ -26,7 +27,9 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],
             mem_mb=TRAIN["mem_mb"],
             runtime=TRAIN["runtime"],
+        # No loop variable in the command: Snakemake evaluates it when the job runs, after the
+        # loop has ended (snakemake/snakemake#2832); the directives above are evaluated here.
         shell:
-            f"OMP_NUM_THREADS={{threads}} focus {stage} --env {{wildcards.env}} "
+            "OMP_NUM_THREADS={threads} focus {params.stage} --env {wildcards.env} "
             "--agent {wildcards.agent} --seed {wildcards.seed} --profile {params.profile} "
             "--run-dir {params.run_dir} > {log} 2>&1"
