@@ -8,9 +8,10 @@ import torch
 from synthetic import batch, spaces
 
 from focus.agents import load_agent_config, make_agent
+from focus.agents.config import AGENT_NAMES
 from focus.errors import ConfigError
 
-AGENTS = ["focus", "dreamer", "p2e", "apt"]
+AGENTS = list(AGENT_NAMES)
 
 
 def _agent(name, objects=1, seed=0, **overrides):

@@ -117,4 +117,4 @@ wildcard_constraints:
     env="|".join(ENV_TASKS),
     agent="|".join(AGENT_NAMES),
     seed=r"\d+",
-    task="push|lift|turn",
+    task="|".join(sorted({task for tasks in ENV_TASKS.values() for task in tasks})),
