@@ -47,7 +47,10 @@ def _one_error_line(capsys) -> str:
             "'model_opt.lr' must be a fin",
         ),
         (["--agent", "dreamer", "--agent-set", "batch_size=0"], "'batch_size' must be >= 1"),
-        (["--agent", "random", "--set", "env_overrides={episode_steps: 0}"], "episode_steps must"),
+        (
+            ["--agent", "random", "--set", "env_overrides={episode_steps: 0}"],
+            "'rs_lift.episode_steps' must be >= 1",
+        ),
         (["--agent", "p2e", "--task", "turn"], "env rs_lift has tasks ['push'], not 'turn'"),
     ],
 )
