@@ -59,9 +59,8 @@ def test_static_prior_mean_image_and_all_background():
 
 
 def test_frame_splits_skip_the_context_and_pick_each_objects_moved_frames():
-    from focus.probe.train import frame_splits
+    from focus.probe.train import frame_splits, pose_moved
 
-    probe = dataclasses.replace(load_run_config("ci").probe, context=2)
     episodes = {
         "rgb": np.zeros((1, 5, 2, 2, 3)),
         "disp_0": np.array([[0.0, 0.05, 0.0, 0.03, 0.0]]),
@@ -69,7 +68,7 @@ def test_frame_splits_skip_the_context_and_pick_each_objects_moved_frames():
         "disp_1": np.zeros((1, 5)),
         "rot_1": np.zeros((1, 5)),
     }
-    splits = frame_splits(episodes, 2, probe)
+    splits = frame_splits(pose_moved(episodes, 2, 0.02, 0.2), context=2)
     assert splits["all"][0].tolist() == [[False, False, True, True, True]]
     assert splits["moved"][0].tolist() == [[False, False, False, True, True]]
     assert not splits["moved"][1].any()
@@ -128,13 +127,14 @@ def test_scripted_episodes_move_each_object(stack_data):
 
 @pytest.mark.slow
 def test_same_seed_records_the_same_dataset(stack_data, tmp_path):
-    from focus.probe.dataset import load_split, record_dataset
+    from focus.probe.dataset import load_split, motion_keys, record_dataset
 
     out, probe, manifest = stack_data
     again = record_dataset("rs_stack", probe, tmp_path / "again", 0, {})
     assert again["episodes"] == manifest["episodes"]
     for split in ("train", "heldout"):
-        first, second = load_split(out / split, 2), load_split(tmp_path / "again" / split, 2)
+        first = load_split(out / split, motion_keys(2))
+        second = load_split(tmp_path / "again" / split, motion_keys(2))
         for key in ("rgb", "segmentation", "depth", "action", "disp_0", "rot_1"):
             np.testing.assert_array_equal(first[key], second[key], err_msg=f"{split} {key}")
 

@@ -11,7 +11,7 @@ and rotation from its pose at the episode's start, from which the probe picks mo
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -112,6 +112,26 @@ def record_episode(
     return steps
 
 
+def scripted_episodes(
+    env: ObjectCentricEnv, count: int, noise: float, rng: np.random.Generator
+) -> Iterator[tuple[dict[str, Any], list[dict[str, Any]]]]:
+    """`count` scripted episodes of `env` in the order of `episode_plan`: (what ran, the
+    episode's replay steps), with every random draw from `rng`."""
+    objects = len(env.object_names)
+    for index in range(count):
+        kind, target = episode_plan(env, index)
+        episode_seed = int(rng.integers(2**31 - 1))
+        policy = make_policy(env, kind, target, rng)
+        steps = record_episode(env, policy, episode_seed, noise, rng)
+        moved = [max(s[f"disp_{i}"] for s in steps) for i in range(objects)]
+        yield {"kind": kind, "target": target, "seed": episode_seed, "max_disp": moved}, steps
+
+
+def split_rng(seed: int, split: str) -> np.random.Generator:
+    """The generator of one split's episodes: each split draws its own."""
+    return np.random.default_rng([seed, SPLITS.index(split)])
+
+
 def record_dataset(
     env_name: str, probe: ProbeConfig, out: Path, seed: int, env_overrides: Mapping[str, Any]
 ) -> dict[str, Any]:
@@ -121,23 +141,16 @@ def record_dataset(
         objects = len(env.object_names)
         counts = {"train": probe.train_episodes, "heldout": probe.heldout_episodes}
         episodes: dict[str, list[dict[str, Any]]] = {}
-        for offset, split in enumerate(SPLITS):
+        for split in SPLITS:
             replay = Replay(out / split, 10**9, extra_keys=motion_keys(objects))
             if replay.episodes:
                 replay.truncate(-1)  # an interrupted recording starts over
-            rng = np.random.default_rng([seed, offset])
             episodes[split] = []
-            for index in range(counts[split]):
-                kind, target = episode_plan(env, index)
-                episode_seed = int(rng.integers(2**31 - 1))
-                policy = make_policy(env, kind, target, rng)
-                steps = record_episode(env, policy, episode_seed, probe.action_noise, rng)
+            rng = split_rng(seed, split)
+            for plan, steps in scripted_episodes(env, counts[split], probe.action_noise, rng):
                 for step in steps:
                     replay.add(step)
-                moved = [max(s[f"disp_{i}"] for s in steps) for i in range(objects)]
-                episodes[split].append(
-                    {"kind": kind, "target": target, "seed": episode_seed, "max_disp": moved}
-                )
+                episodes[split].append(plan)
             replay.close()
         manifest = {
             "env": env_name,
@@ -155,9 +168,10 @@ def record_dataset(
     return manifest
 
 
-def load_split(directory: Path, objects: int) -> dict[str, np.ndarray]:
-    """All episodes of one split, stacked: (episodes, T, ...) arrays in stored dtypes."""
-    replay = Replay(directory, 10**9, extra_keys=motion_keys(objects))
+def load_split(directory: Path, extra_keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """All episodes of one split, stacked: (episodes, T, ...) arrays in stored dtypes;
+    `extra_keys` are the split's per-step scalars beyond the replay's own keys."""
+    replay = Replay(directory, 10**9, extra_keys=extra_keys)
     try:
         if replay.damaged:
             raise FocusError(

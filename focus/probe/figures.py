@@ -92,10 +92,9 @@ def _centre(segmentation: np.ndarray, obj: int, fallback: tuple[int, int]) -> tu
     return (int(rows.mean()), int(cols.mean())) if rows.size else fallback
 
 
-def showcase(heldout: dict[str, np.ndarray], objects: int, columns: int) -> tuple[int, np.ndarray]:
-    """The held-out episode in which the objects move most, and `columns` frames of it."""
-    motion = sum(heldout[f"disp_{i}"].max(1) for i in range(objects))
-    length = heldout["rgb"].shape[1]
+def showcase(motion: np.ndarray, length: int, columns: int) -> tuple[int, np.ndarray]:
+    """The episode whose objects move most (`motion`, one score per episode), and `columns`
+    frames of its `length`."""
     return int(np.argmax(motion)), np.linspace(0, length - 1, min(columns, length)).astype(int)
 
 
@@ -103,14 +102,16 @@ def write_grid(
     heldout: dict[str, np.ndarray],
     predictions: dict[str, Prediction],
     names: list[str],
-    env_name: str,
+    title: str,
     path: Path,
-    columns: int = 8,
+    episode: int,
+    picks: np.ndarray,
+    masks_label: str = "segmentation",
     half: int = 8,
 ) -> None:
-    """The held-out episode in which the objects move most: truth, true segmentation, FOCUS
+    """Frames `picks` of held-out `episode`: truth, its masks (`masks_label`), FOCUS
     (combined image, masks), Dreamer, then crops around each object (truth, FOCUS, Dreamer)."""
-    e, picks = showcase(heldout, len(names), columns)
+    e = episode
     focus, dreamer = predictions["focus"], predictions["dreamer"]
     assert focus.masks is not None
     seg = heldout["segmentation"][e]
@@ -121,7 +122,7 @@ def write_grid(
     }
     rows: list[tuple[str, list[np.ndarray]]] = [
         ("truth", decoded["truth"]),
-        ("segmentation", [_label_colours(seg[t], len(names)) for t in picks]),
+        (masks_label, [_label_colours(seg[t], len(names)) for t in picks]),
         ("FOCUS", decoded["FOCUS"]),
         ("FOCUS masks", [overlay(focus.image[e, t], focus.masks[e, t]) for t in picks]),
         ("Dreamer", decoded["Dreamer"]),
@@ -147,7 +148,7 @@ def write_grid(
             if r == 0:
                 ax.set_title(f"t={picks[c]}", fontsize=7)
         axes[r, 0].set_ylabel(label, fontsize=7)
-    fig.suptitle(f"{env_name}: held-out interaction episode {e} (posterior)", fontsize=9)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -29,6 +29,7 @@ from focus.data import Replay
 from focus.errors import FocusError
 from focus.probe import metrics as pm
 from focus.probe.dataset import load_split, motion_keys
+from focus.runner import checkpoint
 from focus.runner.config import PROBE_MODELS as MODELS
 from focus.runner.config import ProbeConfig
 from focus.runner.logging import CsvLog, Progress
@@ -74,21 +75,28 @@ def predict(agent: Agent, episodes: dict[str, np.ndarray], context: int | None) 
     return Prediction(**stacked)  # type: ignore[arg-type]
 
 
-def frame_splits(
-    episodes: dict[str, np.ndarray], objects: int, probe: ProbeConfig
-) -> dict[str, list[np.ndarray]]:
-    """Per split, one (E, T) selection per object: `all` scored frames (after the context),
-    `moved` those where that object has moved."""
-    scored = np.zeros(episodes["rgb"].shape[:2], bool)
-    scored[:, probe.context :] = True
-    moved = [
-        scored
-        & pm.moved_frames(
-            episodes[f"disp_{i}"], episodes[f"rot_{i}"], probe.moved_distance, probe.moved_angle
-        )
+def pose_moved(
+    episodes: dict[str, np.ndarray], objects: int, distance: float, angle: float
+) -> list[np.ndarray]:
+    """Per object, the (E, T) frames where it is at least `distance` metres or `angle`
+    radians from its pose at the episode's start (the recorder's `disp_i`, `rot_i`)."""
+    return [
+        pm.moved_frames(episodes[f"disp_{i}"], episodes[f"rot_{i}"], distance, angle)
         for i in range(objects)
     ]
-    return {"all": [scored] * objects, "moved": moved}
+
+
+def pose_motion(episodes: dict[str, np.ndarray], objects: int) -> np.ndarray:
+    """Per episode, how far its objects travel from their start poses (metres, summed)."""
+    return sum(episodes[f"disp_{i}"].max(1) for i in range(objects))
+
+
+def frame_splits(moved: list[np.ndarray], context: int) -> dict[str, list[np.ndarray]]:
+    """Per split, one (E, T) selection per object: `all` scored frames (after the first
+    `context`), `moved` those of them where that object has moved (`moved`, per object)."""
+    scored = np.zeros(moved[0].shape, bool)
+    scored[:, context:] = True
+    return {"all": [scored] * len(moved), "moved": [scored & m for m in moved]}
 
 
 def _image_rows(image, target, truth, splits, names) -> list[tuple[str, str, str, float, int]]:
@@ -173,6 +181,142 @@ def _digest(batch: dict[str, np.ndarray]) -> int:
     return crc
 
 
+@dataclass(frozen=True)
+class Schedule:
+    """How long the world models train, and when they are scored, logged and checkpointed."""
+
+    preset: str  # agent size preset of both models
+    updates: int
+    eval_every: int
+    log_every: int
+    context: int  # observed frames before an open-loop prediction
+    checkpoint_every: int | None  # None: no checkpoints, a rerun starts over
+
+
+@dataclass
+class ProbeData:
+    """What the models train on and are scored on: the train split on disk (sampled), both
+    splits stacked, and which held-out frames each score counts (`frame_splits`)."""
+
+    label: str  # the `env` column of metrics.csv
+    names: list[str]  # the objects
+    train_dir: Path
+    extra_keys: tuple[str, ...]  # per-step scalars of the splits beyond the replay's keys
+    train: dict[str, np.ndarray]
+    heldout: dict[str, np.ndarray]
+    splits: dict[str, list[np.ndarray]]
+
+
+@dataclass
+class Trained:
+    predictions: dict[str, Prediction]  # final posterior reconstructions of the held-out split
+    seconds_per_update: dict[str, float]
+    configs: dict[str, Any]  # resolved agent configs
+
+
+def _build_models(
+    data: ProbeData, preset: str, seed: int, overrides: dict[str, Any] | None
+) -> dict[str, Agent]:
+    obs_space, act_space = spaces(data.heldout, len(data.names))
+    agents = {}
+    for model in MODELS:
+        torch.manual_seed(seed)
+        cfg = load_agent_config(model, preset, overrides)
+        agents[model] = make_agent(model, obs_space, act_space, cfg)
+    shapes = {(a.cfg.batch_size, a.cfg.batch_length) for a in agents.values()}
+    if len(shapes) != 1:
+        raise FocusError(f"the probed models need one batch shape, got {sorted(shapes)}")
+    return agents
+
+
+def train_world_models(
+    data: ProbeData,
+    out: Path,
+    schedule: Schedule,
+    seed: int,
+    agent_overrides: dict[str, Any] | None = None,
+) -> Trained:
+    """Trains FOCUS's and Dreamer's world models on identical batches of `data.train_dir`
+    for `schedule.updates`, scoring both on the held-out split every `eval_every` (rows of
+    metrics.csv; the baselines once, first) and logging train_<model>.csv. With
+    `checkpoint_every`, resumes from `out/checkpoints` and continues exactly where it was."""
+    agents = _build_models(data, schedule.preset, seed, agent_overrides)
+    batch_size, batch_length = agents["focus"].cfg.batch_size, agents["focus"].cfg.batch_length
+    out.mkdir(parents=True, exist_ok=True)
+    folder = out / "checkpoints" if schedule.checkpoint_every else None
+    state = checkpoint.load_latest(folder) if folder else None
+    paths = {"metrics": out / "metrics.csv", **{m: out / f"train_{m}.csv" for m in MODELS}}
+    if state is None:
+        for path in paths.values():
+            path.unlink(missing_ok=True)  # a run that starts starts over
+    logs = {name: CsvLog(path) for name, path in paths.items()}
+    rows = dict.fromkeys(paths, 0)  # written to each log; a checkpoint records them
+
+    def write(name: str, row: dict[str, Any]) -> None:
+        logs[name].write(row)
+        rows[name] += 1
+
+    rng = np.random.default_rng(seed)
+    truth = data.heldout["segmentation"]
+    target = model_images(agents["dreamer"], data.heldout)
+    if state is None:
+        start, seconds = 0, dict.fromkeys(MODELS, 0.0)
+        baselines = score_mask_baselines(data.train["segmentation"], truth, data.splits, data.names)
+        train_images = model_images(agents["dreamer"], data.train)
+        baselines += score_mean_image(train_images, target, truth, data.splits, data.names)
+        for row in baselines:
+            write("metrics", _row(data.label, 0, row[0], "none", *row[1:]))
+    else:
+        start, seconds = int(state["update"]), dict(state["seconds"])
+        for model, agent in agents.items():
+            agent.load_state_dict(state["agents"][model])
+        rng.bit_generator.state = state["numpy_rng"]
+        torch.set_rng_state(state["torch_rng"])
+        rows.update(state["rows"])
+        for name, log in logs.items():
+            log.truncate(rows[name])
+
+    sampler = Replay(data.train_dir, 10**9, extra_keys=data.extra_keys)
+    progress = Progress(f"probe {data.label}", schedule.updates, start, unit="updates")
+    try:
+        for update in range(start + 1, schedule.updates + 1):
+            batch = sampler.sample(batch_size, batch_length, rng)
+            digest = _digest(batch)
+            for model, agent in agents.items():
+                began = time.perf_counter()
+                _, values = agent.train_world_model(agent.batch_tensors(batch))
+                seconds[model] += time.perf_counter() - began
+                if update % schedule.log_every == 0 or update == 1:
+                    losses = {k: float(v.detach()) for k, v in values.items()}
+                    write(model, {"update": update, "batch": digest, **losses})
+            last = update == schedule.updates
+            if update % schedule.eval_every == 0 or last:
+                for row in _evaluation(agents, data, target, schedule.context, update):
+                    write("metrics", row)
+            if folder and (update % schedule.checkpoint_every == 0 or last):
+                checkpoint.save(
+                    folder,
+                    {
+                        "agents": {m: a.state_dict() for m, a in agents.items()},
+                        "update": update,
+                        "seconds": seconds,
+                        "numpy_rng": rng.bit_generator.state,
+                        "torch_rng": torch.get_rng_state(),
+                        "rows": rows,
+                    },
+                )
+            if update % max(schedule.updates // 50, 1) == 0 or last:
+                progress.update(update, None)
+    finally:
+        progress.close()
+        sampler.close()
+    return Trained(
+        predictions={m: predict(a, data.heldout, None) for m, a in agents.items()},
+        seconds_per_update={m: s / schedule.updates for m, s in seconds.items()},
+        configs={m: to_dict(a.cfg) for m, a in agents.items()},
+    )
+
+
 def run_probe(
     env_name: str,
     data_dir: Path,
@@ -184,7 +328,7 @@ def run_probe(
 ) -> dict[str, Any]:
     """Trains both world models for `probe.updates`, scoring them every `probe.eval_every`;
     writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last.
-    `agent_overrides` apply to both models' configs."""
+    `agent_overrides` apply to both models' configs. A rerun starts over."""
     manifest_path = data_dir / "dataset.json"
     if not manifest_path.exists():
         raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
@@ -192,74 +336,37 @@ def run_probe(
     if manifest["env"] != env_name:
         raise FocusError(f"{data_dir} was recorded on {manifest['env']}, not {env_name}")
     names = list(manifest["objects"])
-    objects = len(names)
-    heldout = load_split(data_dir / "heldout", objects)
-    train = load_split(data_dir / "train", objects)
-    obs_space, act_space = spaces(heldout, objects)
-    agents = {}
-    for model in MODELS:
-        torch.manual_seed(seed)
-        cfg = load_agent_config(model, probe.preset, agent_overrides)
-        agents[model] = make_agent(model, obs_space, act_space, cfg)
-    configs = {m: a.cfg for m, a in agents.items()}
-    batch_shape = {(c.batch_size, c.batch_length) for c in configs.values()}
-    if len(batch_shape) != 1:
-        raise FocusError(f"the probed models need one batch shape, got {sorted(batch_shape)}")
-    batch_size, batch_length = batch_shape.pop()
-
-    out.mkdir(parents=True, exist_ok=True)
-    for stale in [out / "probe.json", out / "metrics.csv", *out.glob("train_*.csv")]:
-        stale.unlink(missing_ok=True)  # a rerun starts over
-    truth = heldout["segmentation"]
-    splits = frame_splits(heldout, objects, probe)
-    scores = CsvLog(out / "metrics.csv")
-    target = model_images(agents["dreamer"], heldout)
-    baselines = score_mask_baselines(train["segmentation"], truth, splits, names)
-    baselines += score_mean_image(
-        model_images(agents["dreamer"], train), target, truth, splits, names
+    keys = motion_keys(len(names))
+    heldout = load_split(data_dir / "heldout", keys)
+    moved = pose_moved(heldout, len(names), probe.moved_distance, probe.moved_angle)
+    data = ProbeData(
+        label=env_name,
+        names=names,
+        train_dir=data_dir / "train",
+        extra_keys=keys,
+        train=load_split(data_dir / "train", keys),
+        heldout=heldout,
+        splits=frame_splits(moved, probe.context),
     )
-    for model, split, obj, metric, value, count in baselines:
-        scores.write(_row(env_name, 0, model, "none", split, obj, metric, value, count))
+    (out / "probe.json").unlink(missing_ok=True)
+    schedule = Schedule(
+        probe.preset, probe.updates, probe.eval_every, log_every, probe.context, None
+    )
+    trained = train_world_models(data, out, schedule, seed, agent_overrides)
 
-    sampler = Replay(data_dir / "train", 10**9, extra_keys=motion_keys(objects))
-    rng = np.random.default_rng(seed)
-    seconds = dict.fromkeys(MODELS, 0.0)
-    logs = {m: CsvLog(out / f"train_{m}.csv") for m in MODELS}
-    progress = Progress(f"probe {env_name}", probe.updates, 0, unit="updates")
-    try:
-        for update in range(1, probe.updates + 1):
-            batch = sampler.sample(batch_size, batch_length, rng)
-            digest = _digest(batch)
-            for model, agent in agents.items():
-                began = time.perf_counter()
-                data = agent.batch_tensors(batch)
-                _, values = agent.train_world_model(data)
-                seconds[model] += time.perf_counter() - began
-                if update % log_every == 0 or update == 1:
-                    losses = {k: float(v.detach()) for k, v in values.items()}
-                    logs[model].write({"update": update, "batch": digest, **losses})
-            if update % probe.eval_every == 0 or update == probe.updates:
-                _evaluate(
-                    agents, heldout, target, truth, splits, names, probe, env_name, update, scores
-                )
-            if update % max(probe.updates // 50, 1) == 0 or update == probe.updates:
-                progress.update(update, None)
-    finally:
-        progress.close()
-        sampler.close()
+    from focus.probe.figures import showcase, write_curves, write_grid
 
-    from focus.probe.figures import write_curves, write_grid
-
-    final = {m: predict(a, heldout, None) for m, a in agents.items()}
     write_curves(out / "metrics.csv", names, out / "curves.png")
-    write_grid(heldout, final, names, env_name, out / "grid.png")
+    episode, picks = showcase(pose_motion(heldout, len(names)), heldout["rgb"].shape[1], 8)
+    title = f"{env_name}: held-out interaction episode {episode} (posterior)"
+    write_grid(heldout, trained.predictions, names, title, out / "grid.png", episode, picks)
     summary = {
         "env": env_name,
         "seed": seed,
         "updates": probe.updates,
-        "seconds_per_update": {m: s / probe.updates for m, s in seconds.items()},
+        "seconds_per_update": trained.seconds_per_update,
         "probe": to_dict(probe),
-        "agent_configs": {m: to_dict(c) for m, c in configs.items()},
+        "agent_configs": trained.configs,
         "dataset": str(data_dir),
         "provenance": provenance.code(),
     }
@@ -277,12 +384,14 @@ def _row(env, updates, model, mode, split, obj, metric, value, count) -> dict[st
     )
 
 
-def _evaluate(
-    agents, heldout, target, truth, splits, names, probe, env_name, update, scores
-) -> None:
-    for mode, context in (("posterior", None), ("open_loop", probe.context)):
-        predictions = {m: predict(a, heldout, context) for m, a in agents.items()}
-        for model, split, obj, metric, value, count in score_models(
-            predictions, target, truth, splits, names
-        ):
-            scores.write(_row(env_name, update, model, mode, split, obj, metric, value, count))
+def _evaluation(
+    agents: dict[str, Agent], data: ProbeData, target: np.ndarray, context: int, update: int
+) -> list[dict[str, Any]]:
+    """The metrics.csv rows of one evaluation: posterior and open-loop scores of both."""
+    truth = data.heldout["segmentation"]
+    rows = []
+    for mode, seen in (("posterior", None), ("open_loop", context)):
+        predictions = {m: predict(a, data.heldout, seen) for m, a in agents.items()}
+        for row in score_models(predictions, target, truth, data.splits, data.names):
+            rows.append(_row(data.label, update, row[0], mode, *row[1:]))
+    return rows

@@ -19,11 +19,13 @@ from focus.agents.agent import Agent
 from focus.agents.config import AgentConfig
 from focus.config import build
 from focus.errors import FocusError
-from focus.probe.dataset import load_split
+from focus.probe.dataset import load_split, motion_keys
 from focus.probe.figures import overlay, showcase, to_rgb
 from focus.probe.train import (
     frame_splits,
     model_images,
+    pose_motion,
+    pose_moved,
     predict,
     score_mean_image,
     score_models,
@@ -67,8 +69,8 @@ def write_recon(
         raise FocusError(f"{data_dir} was recorded on {manifest['env']}, not {env_name}")
     names = list(manifest["objects"])
     probe = build(ProbeConfig, manifest["probe"])
-    heldout = load_split(data_dir / "heldout", len(names))
-    train = load_split(data_dir / "train", len(names))
+    heldout = load_split(data_dir / "heldout", motion_keys(len(names)))
+    train = load_split(data_dir / "train", motion_keys(len(names)))
     obs_space, act_space = spaces(heldout, len(names))
     predictions = {}
     for label, run in (("focus", focus_run), ("dreamer", dreamer_run)):
@@ -80,7 +82,8 @@ def write_recon(
             )
         predictions[label] = predict(agent, heldout, None)
     truth = heldout["segmentation"]
-    splits = frame_splits(heldout, len(names), probe)
+    moved = pose_moved(heldout, len(names), probe.moved_distance, probe.moved_angle)
+    splits = frame_splits(moved, probe.context)
     target = model_images(agent, heldout)
     rows = score_models(predictions, target, truth, splits, names)
     rows += score_mean_image(model_images(agent, train), target, truth, splits, names)
@@ -94,7 +97,7 @@ def write_recon(
         writer = csv.DictWriter(f, RECON_FIELDS)
         writer.writeheader()
         writer.writerows(records)
-    e, picks = showcase(heldout, len(names), columns)
+    e, picks = showcase(pose_motion(heldout, len(names)), heldout["rgb"].shape[1], columns)
     focus, dreamer = predictions["focus"], predictions["dreamer"]
     assert focus.masks is not None
     fig, axes = plt.subplots(3, len(picks), figsize=(1.4 * len(picks), 4.6), squeeze=False)
