@@ -10,7 +10,7 @@ VENV=${VENV:-$root/.venv}
 PYTHON=${PYTHON:-python3.11}
 LOCK=$root/requirements/lock.txt
 CUDA_LOCK=$root/requirements/lock-cuda.txt
-EXTRAS=${EXTRAS:-dev}
+EXTRAS=${EXTRAS:-dev,sam2}
 
 # EGL/OSMesa for MuJoCo, Vulkan (lavapipe on CPU) for SAPIEN.
 SYSTEM_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgles2 libglfw3
@@ -83,6 +83,16 @@ install_system() {
   log "system packages ok (Mesa $(mesa_major))"
 }
 
+# SAM 2 (the `sam2` mask source, extra `sam2`). Its video predictor needs the extra's hydra-core
+# and iopath, not torchvision, which the sdist requires and which does not import beside the
+# pinned CPU torch: so the package goes in without its dependencies, built against the
+# installed torch (build isolation would fetch another torch for the build) and without its
+# CUDA extension (an optional hole filling that SAM 2 skips with a warning).
+install_sam2() {
+  SAM2_BUILD_CUDA=0 "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation \
+    -c "$LOCK" sam2
+}
+
 install_python() {
   if [ ! -x "$VENV/bin/python" ]; then
     command -v "$PYTHON" >/dev/null || PYTHON=python3
@@ -94,6 +104,7 @@ install_python() {
   # The CUDA pins matter only where torch resolves to the CUDA build (the GPU image).
   "$VENV/bin/python" -m pip install -q -c "$LOCK" -c "$CUDA_LOCK" torch
   "$VENV/bin/python" -m pip install -q -c "$LOCK" -c "$CUDA_LOCK" -e "$root[$EXTRAS]"
+  if [[ ",$EXTRAS," == *,sam2,* ]]; then install_sam2; fi
   log "python environment ok: $VENV"
 }
 

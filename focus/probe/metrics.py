@@ -22,11 +22,16 @@ def moved_frames(disp: np.ndarray, rot: np.ndarray, distance: float, angle: floa
     return (disp >= distance) | (rot >= angle)
 
 
+def overlap(labels: np.ndarray, truth: np.ndarray, obj: int) -> tuple[int, int]:
+    """Pixels of object `obj` in both `labels` and `truth` (same shape), and in either."""
+    pred, true = labels == obj, truth == obj
+    return int(np.logical_and(pred, true).sum()), int(np.logical_or(pred, true).sum())
+
+
 def iou(labels: np.ndarray, truth: np.ndarray, obj: int, select: np.ndarray) -> float:
     """Pooled IoU of predicted `labels` (E, T, H, W) with `truth` for object `obj`."""
-    pred, true = labels[select] == obj, truth[select] == obj
-    union = np.logical_or(pred, true).sum()
-    return float(np.logical_and(pred, true).sum() / union) if union else float("nan")
+    intersection, union = overlap(labels[select], truth[select], obj)
+    return intersection / union if union else float("nan")
 
 
 def cross_entropy(probs: np.ndarray, truth: np.ndarray, obj: int, select: np.ndarray) -> float:
