@@ -100,7 +100,7 @@ def _recon(args: argparse.Namespace) -> None:
             print(f"{row['model']} {row['object']}: moved-frame RGB MSE {row['value']:.4f}")
 
 
-def _probe_config(args: argparse.Namespace):
+def _run_config(args: argparse.Namespace):
     from focus.runner.config import load_run_config
 
     return load_run_config(args.profile, _parse_overrides(args.set))
@@ -109,7 +109,7 @@ def _probe_config(args: argparse.Namespace):
 def _probe_data(args: argparse.Namespace) -> None:
     from focus.probe.dataset import record_dataset
 
-    cfg = _probe_config(args)
+    cfg = _run_config(args)
     manifest = record_dataset(args.env, cfg.probe, Path(args.out), args.seed, cfg.env_overrides)
     counts = {split: len(eps) for split, eps in manifest["episodes"].items()}
     print(f"probe data {args.env}: {counts} episodes in {args.out}")
@@ -118,7 +118,7 @@ def _probe_data(args: argparse.Namespace) -> None:
 def _probe(args: argparse.Namespace) -> None:
     from focus.probe.train import run_probe
 
-    cfg = _probe_config(args)
+    cfg = _run_config(args)
     summary = run_probe(
         args.env,
         Path(args.data),
@@ -130,6 +130,43 @@ def _probe(args: argparse.Namespace) -> None:
     )
     rates = ", ".join(f"{m} {s:.3f} s" for m, s in summary["seconds_per_update"].items())
     print(f"probe {args.env}: {summary['updates']} updates ({rates} per update) in {args.out}")
+
+
+def _offline_record(args: argparse.Namespace) -> None:
+    from focus.offline.record import record_robot_dataset
+
+    cfg = _run_config(args)
+    record = cfg.offline.record
+    record_robot_dataset(args.env, record, Path(args.out), args.seed, cfg.env_overrides)
+    episodes = record.train_episodes + record.heldout_episodes
+    print(f"recorded {args.env}: {episodes} episodes (robomimic HDF5, no masks) in {args.out}")
+
+
+def _segment(args: argparse.Namespace) -> None:
+    from focus.masks.segment import segment_dataset
+
+    summary = segment_dataset(Path(args.dataset), args.source)
+    text = f"{args.source} masks: {summary['episodes']} episodes, {summary['frames']} frames"
+    if "iou_vs_truth" in summary:
+        ious = ", ".join(f"{k} {v:.3f}" for k, v in summary["iou_vs_truth"].items())
+        text += f"; IoU against the true segmentation: {ious}"
+    print(text)
+
+
+def _offline(args: argparse.Namespace) -> None:
+    from focus.offline.train import run_offline
+
+    cfg = _run_config(args)
+    summary = run_offline(
+        Path(args.dataset),
+        args.source,
+        Path(args.out),
+        cfg.offline,
+        args.seed,
+        cfg.log_every,
+        _parse_overrides(args.agent_set),
+    )
+    print(f"offline {summary['name']}: {summary['updates']} updates; figure in {args.out}")
 
 
 def _probe_summary(args: argparse.Namespace) -> None:
@@ -222,6 +259,28 @@ def build_parser() -> argparse.ArgumentParser:
         probe_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
         probe_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
         probe_parser.set_defaults(run=run)
+
+    record = sub.add_parser(
+        "offline-record", help="record scripted episodes as robot data (robomimic HDF5, no masks)"
+    )
+    record.add_argument("--env", default="rs_stack")
+    record.add_argument("--out", required=True, help="dataset directory")
+    segment = sub.add_parser("segment", help="masks of a recorded dataset from one source")
+    segment.add_argument("--dataset", required=True, help="directory with recording.yaml")
+    segment.add_argument("--source", required=True, help="given, colour or sam2")
+    segment.set_defaults(run=_segment)
+    offline = sub.add_parser(
+        "offline", help="train FOCUS and Dreamer world models on a recorded dataset"
+    )
+    offline.add_argument("--dataset", required=True, help="directory with recording.yaml")
+    offline.add_argument("--source", required=True, help="whose masks (`focus segment`)")
+    offline.add_argument("--out", required=True, help="run directory; rerunning resumes it")
+    offline.add_argument("--agent-set", action="append", default=[], help="both models' KEY=VALUE")
+    for offline_parser, run in ((record, _offline_record), (offline, _offline)):
+        offline_parser.add_argument("--seed", type=int, default=0)
+        offline_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
+        offline_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
+        offline_parser.set_defaults(run=run)
 
     summary = sub.add_parser("probe-summary", help="probe table and pictures of finished probes")
     summary.add_argument("--results", default="results")

@@ -242,6 +242,11 @@ def train_world_models(
     `checkpoint_every`, resumes from `out/checkpoints` and continues exactly where it was."""
     agents = _build_models(data, schedule.preset, seed, agent_overrides)
     batch_size, batch_length = agents["focus"].cfg.batch_size, agents["focus"].cfg.batch_length
+    if data.train["rgb"].shape[1] < batch_length:
+        raise FocusError(
+            f"{data.train_dir}: episodes of {data.train['rgb'].shape[1]} steps are shorter "
+            f"than the models' batch_length {batch_length}"
+        )
     out.mkdir(parents=True, exist_ok=True)
     folder = out / "checkpoints" if schedule.checkpoint_every else None
     state = checkpoint.load_latest(folder) if folder else None

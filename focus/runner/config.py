@@ -45,6 +45,31 @@ class ProbeConfig:
 
 
 @dataclass(frozen=True)
+class RecordConfig:
+    """The recorder of a simulated robot dataset (`focus offline-record`)."""
+
+    train_episodes: PositiveInt  # scripted interaction episodes, then the held-out ones
+    heldout_episodes: PositiveInt
+    episode_steps: Annotated[int, Bounds(low=2)]  # frames per recorded episode
+    image_size: Annotated[int, Bounds(low=16)]  # pixels of the recorded frames
+    action_noise: UnitFloat  # std of the Gaussian noise added to the scripted actions
+
+
+@dataclass(frozen=True)
+class OfflineConfig:
+    """World models trained on a recorded dataset with masks (`focus offline`)."""
+
+    preset: str  # agent size preset of both world models
+    updates: PositiveInt  # world-model updates per model
+    eval_every: PositiveInt  # updates between evaluations on the held-out episodes
+    checkpoint_every: PositiveInt  # updates between checkpoints (resume)
+    context: PositiveInt  # observed frames before an open-loop prediction
+    window: Annotated[int, Bounds(low=2)]  # frames per imported sequence (episodes are cut)
+    moved_pixels: PositiveFloat  # mask centroid shift (64x64 pixels) of a "moved" frame
+    record: RecordConfig
+
+
+@dataclass(frozen=True)
 class RunConfig:
     profile: str
     agent_preset: str
@@ -62,6 +87,7 @@ class RunConfig:
     keep_replay: bool  # adaptation continues with the exploration replay
     env_overrides: dict[str, Any]  # applied to every env of the profile
     probe: ProbeConfig
+    offline: OfflineConfig
 
 
 def profiles() -> list[str]:
@@ -78,6 +104,7 @@ def load_run_config(profile: str, overrides: dict[str, Any] | None = None) -> Ru
     if config.agent_preset not in PRESETS:
         raise ConfigError(f"config key 'agent_preset' must be one of {', '.join(PRESETS)}")
     _validate_probe(config.probe)
+    _validate_offline(config.offline)
     return config
 
 
@@ -89,3 +116,13 @@ def _validate_probe(probe: ProbeConfig) -> None:
     need(probe.context < probe.episode_steps, "context must lie in 1..episode_steps-1")
     need(probe.eval_every <= probe.updates, "eval_every must not exceed updates")
     need(probe.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")
+
+
+def _validate_offline(offline: OfflineConfig) -> None:
+    def need(cond: bool, message: str) -> None:
+        if not cond:
+            raise ConfigError(f"offline.{message}")
+
+    need(offline.context < offline.window, "context must lie in 1..window-1")
+    need(offline.eval_every <= offline.updates, "eval_every must not exceed updates")
+    need(offline.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")

@@ -1,0 +1,127 @@
+"""`focus offline`: FOCUS's world model (and Dreamer's, for comparison) trained offline on a
+recorded dataset with one source's masks: the paper's real-world reconstructions.
+
+The run directory is the unit of work, like a training stage's: `config.yaml` (what the
+run is; another configuration in the same directory is an error), `data/` (the dataset
+imported once, `focus.offline.dataset`), `checkpoints/` (rolling, every
+`checkpoint_every` updates; a rerun resumes exactly where the last one stopped), the
+probe's `metrics.csv` and `train_<model>.csv` on the held-out windows, `curves.png`,
+`recon.png` (truth, the source's masks, FOCUS's reconstruction and masks, Dreamer's) and
+`offline.json`, written last (a finished run is left as it is). The masks are the only
+segmentation there is, so they are both what FOCUS learns and what its masks are scored
+against.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from focus import provenance
+from focus.config import to_dict
+from focus.errors import FocusError
+from focus.offline.dataset import import_dataset, shift_keys
+from focus.probe.dataset import load_split
+from focus.probe.figures import showcase, write_curves, write_grid
+from focus.probe.train import ProbeData, Schedule, frame_splits, train_world_models
+from focus.runner.config import OfflineConfig
+
+MODEL_SIZE = 64  # the decoders' output size (focus.nets.layers.ConvDecoder)
+SUMMARY = "offline.json"
+
+
+def _claim(out: Path, resolved: dict[str, Any]) -> None:
+    """Writes `config.yaml`, or checks that the directory's run is this one."""
+    path = out / "config.yaml"
+    text = yaml.safe_dump(resolved, sort_keys=False)
+    if path.exists() and yaml.safe_load(path.read_text()) != yaml.safe_load(text):
+        raise FocusError(
+            f"{out} holds an offline run with another configuration; "
+            "use a new --out or delete the old one"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def run_offline(
+    dataset: Path,
+    source: str,
+    out: Path,
+    offline: OfflineConfig,
+    seed: int,
+    log_every: int,
+    agent_overrides: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Imports, trains for `offline.updates` (resuming), scores and draws; returns the
+    summary."""
+    if (out / SUMMARY).exists():
+        return json.loads((out / SUMMARY).read_text())
+    resolved = {
+        "dataset": str(dataset.resolve()),
+        "source": source,
+        "seed": seed,
+        "offline": to_dict(offline),
+        "log_every": log_every,
+        "agent_overrides": agent_overrides or {},
+    }
+    _claim(out, resolved)
+    data_dir = out / "data"
+    if not (data_dir / "dataset.json").exists():
+        import_dataset(dataset, source, data_dir, MODEL_SIZE, offline.window)
+    manifest = json.loads((data_dir / "dataset.json").read_text())
+    names = list(manifest["objects"])
+    keys = shift_keys(len(names))
+    heldout = load_split(data_dir / "heldout", keys)
+    moved = [heldout[f"shift_{i}"] >= offline.moved_pixels for i in range(len(names))]
+    data = ProbeData(
+        label=manifest["name"],
+        names=names,
+        train_dir=data_dir / "train",
+        extra_keys=keys,
+        train=load_split(data_dir / "train", keys),
+        heldout=heldout,
+        splits=frame_splits(moved, offline.context),
+    )
+    schedule = Schedule(
+        offline.preset,
+        offline.updates,
+        offline.eval_every,
+        log_every,
+        offline.context,
+        offline.checkpoint_every,
+    )
+    trained = train_world_models(data, out, schedule, seed, agent_overrides)
+
+    write_curves(out / "metrics.csv", names, out / "curves.png")
+    motion = sum(heldout[f"shift_{i}"].max(1) for i in range(len(names)))
+    episode, picks = showcase(motion, offline.window, 8)
+    shown = manifest["windows"]["heldout"][episode]
+    title = (
+        f"{manifest['name']}: held-out {shown['episode']} from frame {shown['start']}, "
+        f"{source} masks (posterior)"
+    )
+    write_grid(
+        heldout,
+        trained.predictions,
+        names,
+        title,
+        out / "recon.png",
+        episode,
+        picks,
+        masks_label=f"{source} masks",
+    )
+    summary = {
+        **resolved,
+        "name": manifest["name"],
+        "objects": names,
+        "windows": {split: len(w) for split, w in manifest["windows"].items()},
+        "updates": offline.updates,
+        "seconds_per_update": trained.seconds_per_update,
+        "agent_configs": trained.configs,
+        "provenance": provenance.code(),
+    }
+    (out / SUMMARY).write_text(json.dumps(summary, indent=2))
+    return summary
