@@ -33,6 +33,7 @@ include: "workflow/rules/adapt.smk"
 include: "workflow/rules/probe.smk"
 include: "workflow/rules/recon.smk"
 include: "workflow/rules/scope.smk"
+include: "workflow/rules/offline.smk"
 include: "workflow/rules/aggregate.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/report.smk"
@@ -43,3 +44,4 @@ rule all:
     input:
         f"{REPORTS}/REPORT.md",
         expand(f"{RESULTS}/envcheck/{{env}}/card.json", env=config["envs"]),
+        offline_targets(),

@@ -9,6 +9,7 @@ envs: [rs_lift]
 dense: {envs: [rs_lift]}
 probe: {envs: [rs_lift]}
 recon: {envs: [rs_lift]}
+offline: null                  # no recorded dataset to train on offline
 resources:
   train: {runtime: 30}
   light: {runtime: 10}

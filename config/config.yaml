@@ -18,6 +18,11 @@ probe:
   # its budget: `probe` in config/runs/<profile>.yaml
 recon:
   envs: [rs_lift, rs_stack]
+# The real-world path on a simulated recording (README: your own robot data); an overlay
+# says `offline: null` for none.
+offline:
+  dataset: "{results}/recordings/rs_stack"   # recorded by `focus offline-record`
+  source: colour
 # Why this profile leaves an env out (the report's n/a cells say it). An overlay cannot drop
 # a key of this mapping, so the Snakefile keeps only the notes of envs the run leaves out.
 env_notes:

@@ -19,6 +19,7 @@ PROFILE = config["profile"]
 RUN_CONFIG = f"config/runs/{PROFILE}.yaml"
 AGENT_PRESET = yaml.safe_load(open(RUN_CONFIG))["agent_preset"]
 PROBE_PRESET = yaml.safe_load(open(RUN_CONFIG))["probe"]["preset"]
+OFFLINE_PRESET = yaml.safe_load(open(RUN_CONFIG))["offline"]["preset"]
 ENV_TASKS = {
     name: list(block["tasks"])
     for name, block in yaml.safe_load(open("config/envs.yaml"))["envs"].items()
@@ -64,6 +65,18 @@ PROBE_AGENT_CONFIGS = sorted(
         for name in agent_config_files(model, PROBE_PRESET)
     }
 )
+OFFLINE_AGENT_CONFIGS = sorted(
+    {
+        f"config/agents/{name}"
+        for model in PROBE_MODELS
+        for name in agent_config_files(model, OFFLINE_PRESET)
+    }
+)
+MASK_CODE = sorted(glob.glob("focus/masks/*.py") + ["focus/data/offline.py"])
+OFFLINE_CODE = sorted(glob.glob("focus/offline/*.py"))
+# A recorded dataset to train on offline, when the profile names one ({results}: RESULTS).
+OFFLINE = config.get("offline")
+OFFLINE_DATASET = OFFLINE["dataset"].format(results=RESULTS) if OFFLINE else None
 
 
 def agent_configs(wildcards):
@@ -107,6 +120,12 @@ def dense_targets():
 
 def probe_targets():
     return expand(f"{RESULTS}/probe/{{env}}/probe.json", env=config["probe"]["envs"])
+
+
+def offline_targets():
+    if not OFFLINE:
+        return []
+    return [f"{RESULTS}/offline/{OFFLINE['source']}/offline.json"]
 
 
 def recon_targets():

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline profile (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [profile, scale, envs, agents, controls, seeds, dense, probe, recon, env_notes, results, container, reports, resources]
+required: [profile, scale, envs, agents, controls, seeds, dense, probe, offline, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   # Names are checked by workflow/rules/common.smk against the package's own list
@@ -38,6 +38,21 @@ properties:
     required: [envs]
     properties:
       envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
+  offline:
+    type: [object, "null"]
+    description: >-
+      A recorded dataset to train world models on offline (focus segment, focus offline);
+      null: no offline job (every profile says, since --configfile merges over config.yaml)
+    additionalProperties: false
+    required: [dataset, source]
+    properties:
+      dataset:
+        type: string
+        minLength: 1
+        description: >-
+          a dataset directory (with recording.yaml); {results} is the results folder, where
+          focus offline-record writes recordings/<env>
+      source: {type: string, enum: [given, colour, sam2]}
   recon:
     type: object
     additionalProperties: false

@@ -1,0 +1,79 @@
+# The paper's real-world path, when the profile names a recorded dataset (`offline:`):
+# its masks from one source, then FOCUS and Dreamer world models trained offline on it.
+
+
+rule offline_record:
+    """robosuite episodes recorded as a robot's would be (robomimic HDF5 without masks,
+    prompts, the true segmentation aside); used when the profile's dataset is
+    {results}/recordings/<env>."""
+    input:
+        RUN_CONFIG,
+        "config/envs.yaml",
+        ENV_CODE,
+        PROBE_DATA_CODE,
+        "focus/offline/record.py",
+    output:
+        f"{RESULTS}/recordings/{{env}}/recording.yaml",
+    params:
+        profile=PROFILE,
+    log:
+        f"{RESULTS}/logs/offline/record_{{env}}.log",
+    threads: LIGHT["threads"]
+    resources:
+        mem_mb=LIGHT["mem_mb"],
+        runtime=LIGHT["runtime"],
+    shell:
+        "OMP_NUM_THREADS={threads} focus offline-record --env {wildcards.env} "
+        "--profile {params.profile} --out $(dirname {output}) > {log} 2>&1"
+
+
+if OFFLINE:
+
+    rule segment:
+        """The dataset's masks from the profile's source, next to its episodes. Only the
+        summary is declared: a killed job keeps the episodes done, and a rerun goes on."""
+        input:
+            recording=f"{OFFLINE_DATASET}/recording.yaml",
+            defaults="config/recording.yaml",
+            code=MASK_CODE,
+        output:
+            f"{OFFLINE_DATASET}/masks/{OFFLINE['source']}/masks.json",
+        params:
+            source=OFFLINE["source"],
+        log:
+            f"{RESULTS}/logs/offline/segment_{OFFLINE['source']}.log",
+        threads: TRAIN["threads"]
+        resources:
+            gpu=TRAIN["gpus"] if OFFLINE["source"] == "sam2" else 0,
+            mem_mb=TRAIN["mem_mb"],
+            runtime=TRAIN["runtime"],
+        shell:
+            "OMP_NUM_THREADS={threads} focus segment --dataset $(dirname {input.recording}) "
+            "--source {params.source} > {log} 2>&1"
+
+    rule offline:
+        """FOCUS and Dreamer world models trained offline on the dataset with those masks,
+        scored on its held-out episodes, and the reconstruction figure. Only offline.json
+        is declared: a killed job keeps its checkpoints and resumes when rerun."""
+        input:
+            masks=rules.segment.output[0],
+            run_config=RUN_CONFIG,
+            agents=OFFLINE_AGENT_CONFIGS,
+            code=TRAIN_CODE + PROBE_CODE + MASK_CODE + OFFLINE_CODE,
+        output:
+            offline_targets()[0],
+        params:
+            profile=PROFILE,
+            source=OFFLINE["source"],
+            dataset=OFFLINE_DATASET,
+        log:
+            f"{RESULTS}/logs/offline/offline_{OFFLINE['source']}.log",
+        threads: TRAIN["threads"]
+        resources:
+            gpu=TRAIN["gpus"],
+            mem_mb=TRAIN["mem_mb"],
+            runtime=TRAIN["runtime"],
+        shell:
+            "OMP_NUM_THREADS={threads} focus offline --dataset {params.dataset} "
+            "--source {params.source} --profile {params.profile} --out $(dirname {output}) "
+            "> {log} 2>&1"
