@@ -35,3 +35,15 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 @pytest.fixture(scope="session")
 def ms_asset_root() -> Path:
     return _ASSET_ROOT
+
+
+@pytest.fixture(scope="session")
+def stack_recording(tmp_path_factory) -> Path:
+    """rs_stack recorded once per session as robot data (robomimic HDF5, no masks; the
+    `ci` profile's sizes), shared by the tests of the offline path."""
+    from focus.offline.record import record_robot_dataset
+    from focus.runner.config import load_run_config
+
+    out = tmp_path_factory.mktemp("recording") / "rs_stack"
+    record_robot_dataset("rs_stack", load_run_config("ci").offline.record, out, 0, {})
+    return out

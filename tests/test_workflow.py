@@ -83,6 +83,9 @@ def test_control_adds_one_explore_job_per_env_and_seed(profile, tmp_path):
     assert with_control["total"] == without["total"] + added
     for rule in ("adapt", "dense", "recon"):
         assert with_control[rule] == without[rule]
+    offline = 0 if config["offline"] is None else 1  # a recorded dataset: segment, train
+    for rule in ("segment", "offline"):
+        assert with_control.get(rule, 0) == offline, rule
 
 
 @pytest.mark.parametrize(
@@ -106,6 +109,7 @@ def test_default_profile_plans_the_whole_pipeline(tmp_path):
     assert counts["explore"] == 10 and counts["adapt"] == 8 and counts["dense"] == 4
     assert counts["envcheck"] == 2 and counts["report"] == 1
     assert counts["probe_data"] == 2 and counts["probe"] == 2 and counts["recon"] == 2
+    assert counts["offline_record"] == counts["segment"] == counts["offline"] == 1
 
 
 def test_schema_violation_names_the_key(tmp_path):
