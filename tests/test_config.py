@@ -60,6 +60,43 @@ def test_probe_settings_are_range_checked(override, message):
 @pytest.mark.parametrize(
     ("override", "message"),
     [
+        ({"context": 16}, "offline.context must lie in 1..window-1"),
+        ({"checkpoint_every": 0}, "'offline.checkpoint_every' must be >= 1, got 0"),
+        ({"moved_pixels": -1.0}, "'offline.moved_pixels' must be > 0, got -1.0"),
+        ({"record": {"image_size": 8}}, "'offline.record.image_size' must be >= 16, got 8"),
+        ({"preset": "huge"}, "offline.preset must be one of paper, medium, small"),
+    ],
+)
+def test_offline_settings_are_range_checked(override, message):
+    from focus.runner.config import load_run_config
+
+    with pytest.raises(ConfigError, match=message):
+        load_run_config("ci", {"offline": override})
+
+
+@pytest.mark.parametrize(
+    ("description", "message"),
+    [
+        ({"objects": []}, "objects must be a non-empty list"),
+        ({"format": "hdf5"}, "'format' must be one of"),
+        ({"colour": {"threshold": -1}}, "'colour.threshold' must be > 0, got -1"),
+        ({"masks": {"ids": [3]}}, r"masks\.ids needs one distinct label per object"),
+        ({"sam2": {"image_size": 32}}, "'sam2.image_size' must be >= 64, got 32"),
+    ],
+)
+def test_recording_descriptions_are_checked(description, message, tmp_path):
+    import yaml
+
+    from focus.data.offline import load_recording
+
+    (tmp_path / "recording.yaml").write_text(yaml.safe_dump({"objects": ["a", "b"], **description}))
+    with pytest.raises(ConfigError, match=message):
+        load_recording(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
         ({"train_every": 0}, "'train_every' must be >= 1, got 0"),
         ({"checkpoint_every": 0}, "'checkpoint_every' must be >= 1, got 0"),
         ({"eval_episodes": 0}, "'eval_episodes' must be >= 1, got 0"),

@@ -25,7 +25,7 @@ import numpy as np
 
 from focus import provenance
 from focus.data import Replay
-from focus.data.offline import Episode, load_recording, open_reader, resize_frames
+from focus.data.offline import Episode, Reader, load_recording, open_reader, resize_frames
 from focus.errors import FocusError
 from focus.masks.files import load_labels, mask_dir
 from focus.masks.segment import SUMMARY
@@ -76,6 +76,31 @@ def _windows(episode: Episode, labels: np.ndarray, window: int, objects: int):
         yield start, steps
 
 
+def _import_split(
+    reader: Reader, names: list[str], masks: Path, directory: Path, window: int, size: int
+) -> list[dict[str, Any]]:
+    """Writes the windows of episodes `names` to a replay in `directory`; returns them."""
+    objects = reader.objects
+    replay = Replay(directory, 10**9, extra_keys=shift_keys(objects))
+    windows = []
+    try:
+        for name in names:
+            episode = reader.read(name, size)
+            labels = resize_frames(load_labels(masks / f"{name}.npz"), size, smooth=False)
+            if labels.shape[0] != episode.length:
+                raise FocusError(
+                    f"{masks / name}.npz holds {labels.shape[0]} masks for {episode.length} "
+                    "frames: segment again"
+                )
+            for start, steps in _windows(episode, labels, window, objects):
+                for step in steps:
+                    replay.add(step)
+                windows.append({"episode": name, "start": start})
+    finally:
+        replay.close()
+    return windows
+
+
 def import_dataset(
     directory: Path, source: str, out: Path, size: int, window: int
 ) -> dict[str, Any]:
@@ -88,7 +113,6 @@ def import_dataset(
             f"{directory} has no finished {source} masks: run "
             f"`focus segment --dataset {directory} --source {source}` first"
         )
-    objects = len(recording.objects)
     reader = open_reader(directory, recording)
     names = list(reader.episodes)
     split_names = {
@@ -100,25 +124,14 @@ def import_dataset(
     windows: dict[str, list[dict[str, Any]]] = {}
     try:
         for split in SPLITS:
-            replay = Replay(tmp / split, 10**9, extra_keys=shift_keys(objects))
-            windows[split] = []
-            for name in split_names[split]:
-                episode = reader.read(name, size)
-                labels = resize_frames(load_labels(masks / f"{name}.npz"), size, smooth=False)
-                if labels.shape[0] != episode.length:
-                    raise FocusError(
-                        f"{masks / name}.npz: {labels.shape[0]} masks, "
-                        f"{episode.length} frames; segment again"
-                    )
-                for start, steps in _windows(episode, labels, window, objects):
-                    for step in steps:
-                        replay.add(step)
-                    windows[split].append({"episode": name, "start": start})
-            replay.close()
+            windows[split] = _import_split(
+                reader, split_names[split], masks, tmp / split, window, size
+            )
             if not windows[split]:
-                raise FocusError(
-                    f"{directory}: no {split} episode has {window} frames (offline.window)"
-                )
+                raise FocusError(f"{directory}: no {split} episode has {window} frames (window)")
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)  # nothing half-imported
+        raise
     finally:
         reader.close()
     manifest = {

@@ -119,6 +119,7 @@ def run_offline(
         "objects": names,
         "windows": {split: len(w) for split, w in manifest["windows"].items()},
         "updates": offline.updates,
+        "resumed_at_update": trained.resumed_at,
         "seconds_per_update": trained.seconds_per_update,
         "agent_configs": trained.configs,
         "provenance": provenance.code(),

@@ -212,6 +212,7 @@ class Trained:
     predictions: dict[str, Prediction]  # final posterior reconstructions of the held-out split
     seconds_per_update: dict[str, float]
     configs: dict[str, Any]  # resolved agent configs
+    resumed_at: int  # the update this session's training started after (0: from scratch)
 
 
 def _build_models(
@@ -319,6 +320,7 @@ def train_world_models(
         predictions={m: predict(a, data.heldout, None) for m, a in agents.items()},
         seconds_per_update={m: s / schedule.updates for m, s in seconds.items()},
         configs={m: to_dict(a.cfg) for m, a in agents.items()},
+        resumed_at=start,
     )
 
 

@@ -103,26 +103,21 @@ def load_run_config(profile: str, overrides: dict[str, Any] | None = None) -> Ru
         raise ConfigError(f"{path}: profile must be '{profile}'")
     if config.agent_preset not in PRESETS:
         raise ConfigError(f"config key 'agent_preset' must be one of {', '.join(PRESETS)}")
-    _validate_probe(config.probe)
-    _validate_offline(config.offline)
+    _validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")
+    _validate_schedule("offline", config.offline, config.offline.window, "window")
     return config
 
 
-def _validate_probe(probe: ProbeConfig) -> None:
+def _validate_schedule(
+    block: str, schedule: ProbeConfig | OfflineConfig, steps: int, steps_key: str
+) -> None:
+    """What the probe's and the offline block share: an open-loop context inside the
+    episode (or window) of `steps`, evaluations within the budget, a known preset."""
+
     def need(cond: bool, message: str) -> None:
         if not cond:
-            raise ConfigError(f"probe.{message}")
+            raise ConfigError(f"{block}.{message}")
 
-    need(probe.context < probe.episode_steps, "context must lie in 1..episode_steps-1")
-    need(probe.eval_every <= probe.updates, "eval_every must not exceed updates")
-    need(probe.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")
-
-
-def _validate_offline(offline: OfflineConfig) -> None:
-    def need(cond: bool, message: str) -> None:
-        if not cond:
-            raise ConfigError(f"offline.{message}")
-
-    need(offline.context < offline.window, "context must lie in 1..window-1")
-    need(offline.eval_every <= offline.updates, "eval_every must not exceed updates")
-    need(offline.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")
+    need(schedule.context < steps, f"context must lie in 1..{steps_key}-1")
+    need(schedule.eval_every <= schedule.updates, "eval_every must not exceed updates")
+    need(schedule.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")
