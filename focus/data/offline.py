@@ -133,10 +133,6 @@ class EpisodeInfo:
     width: int
 
 
-# One episode's arrays by role, as (key in the file, shape, dtype) from the file's headers.
-Header = dict[str, tuple[str, tuple[int, ...], np.dtype]]
-
-
 def listed(items: list[str]) -> str:
     """The first `LISTED` items, and how many more."""
     more = f" and {len(items) - LISTED} more" if len(items) > LISTED else ""
@@ -160,18 +156,17 @@ class Reader(ABC):
         self.with_masks = with_masks
         if not self.path.exists():
             raise RecordingError(f"{self.path} not found (recording.yaml: path)")
-        self._headers = self._read_headers()
-        if not self._headers:
+        headers = self._read_headers()
+        if not headers:
             raise RecordingError(f"{self.path}: no episodes")
-        self.episodes = self._check(self._headers)
+        self.episodes = self._check(headers)
 
     @property
     def roles(self) -> dict[str, str]:
         """Role -> key in the file, for the arrays one episode must have."""
-        rec = self.recording
-        roles = dict(self._image_keys())
-        if self.with_masks and rec.masks.key is not None:
-            roles["masks"] = self._key(rec.masks.key)
+        roles = self._image_keys()
+        if self.with_masks and self.recording.masks.key is not None:
+            roles["masks"] = self._key(self.recording.masks.key)
         return roles
 
     @abstractmethod
@@ -179,14 +174,16 @@ class Reader(ABC):
         """Role -> key for rgb, depth (when read), action and proprio (one role per key)."""
 
     @abstractmethod
-    def _key(self, name: str) -> str: ...
+    def _key(self, name: str) -> str:
+        """Where the file keeps an episode's array `name` (robomimic: under obs/)."""
 
     @abstractmethod
     def _read_headers(self) -> dict[str, dict[str, tuple[tuple[int, ...], np.dtype]]]:
         """Per episode, the shape and dtype of each array the file has for it."""
 
     @abstractmethod
-    def _load(self, episode: str, key: str) -> np.ndarray: ...
+    def _load(self, episode: str, key: str) -> np.ndarray:
+        """One array of one episode, read whole."""
 
     def _check(self, headers) -> dict[str, EpisodeInfo]:
         roles = self.roles
