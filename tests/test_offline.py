@@ -52,9 +52,9 @@ def test_sam2_predictor_tracks_each_prompted_object_through_a_clip(tmp_path):
     )
     import torch
 
-    from focus.data.offline import Sam2Settings
     from focus.masks.prompts import ObjectPrompt, Prompt
     from focus.masks.sam2_video import Sam2Error, Sam2Tracker, build_predictor
+    from focus.offline.episodes import Sam2Settings
 
     size = 256  # plumbing, not quality: a small input keeps the CPU test short
     torch.manual_seed(0)
@@ -99,12 +99,12 @@ def test_offline_trains_scores_draws_and_resumes_after_kill(stack_recording, tmp
         time.sleep(0.02)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
-    assert not (out / "offline.json").exists()
+    assert not (out / "summary.json").exists()
     done = int(checkpoint.load_latest(out / "checkpoints")["update"])
     assert main(command[3:]) == 0  # the same command resumes, after the last checkpoint
     offline = load_run_config("ci").offline
 
-    summary = json.loads((out / "offline.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
     assert 0 < summary["resumed_at_update"] == done < offline.updates
     assert summary["windows"] == {"train": 8, "heldout": 4}  # 40 frames: two windows of 16
     logs = {m: _rows(out / f"train_{m}.csv") for m in ("focus", "dreamer")}

@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from focus.cli import main
-from focus.data.offline import RecordingError, load_recording, open_reader
 from focus.errors import FocusError
+from focus.offline.episodes import RecordingError, load_recording, open_reader
 
 H, W = 20, 24  # not square: the readers resize to any size
 
@@ -236,13 +236,13 @@ def test_import_is_all_or_nothing_and_cuts_windows(tmp_path):
     save_labels(mask_dir(tmp_path, "given") / "demo_10.npz", np.zeros((2, H, W)))
     with pytest.raises(FocusError, match="holds 2 masks for 7 frames"):
         import_dataset(tmp_path, "given", tmp_path / "again", size=16, window=3)
-    assert not (tmp_path / "again").exists() and not (tmp_path / "again.tmp").exists()
+    assert not (tmp_path / "again").exists() and not (tmp_path / "again.partial").exists()
 
 
 def test_colour_tracker_follows_an_object_through_an_occlusion():
-    from focus.data.offline import ColourSettings
     from focus.masks.colour import ColourTracker
     from focus.masks.prompts import ObjectPrompt, Prompt
+    from focus.offline.episodes import ColourSettings
 
     frames = np.full((5, 30, 30, 3), 235, np.uint8)
     frames[:, 20:, :] = 90  # a grey robot part along the bottom

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from focus.data.offline import ColourSettings
 from focus.masks.prompts import ObjectPrompt, Prompt
+from focus.offline.episodes import ColourSettings
 
 _EIGHT = np.ones((3, 3), bool)
 

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from focus.data.offline import Sam2Settings
 from focus.errors import FocusError
 from focus.masks.prompts import Prompt
+from focus.offline.episodes import Sam2Settings
 
 _JPEG_QUALITY = 95
 

@@ -20,12 +20,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from focus.config import to_dict
-from focus.data.offline import Episode, Recording, RecordingError, load_recording, open_reader
 from focus.errors import ConfigError
 from focus.masks.files import TRUTH_DIR, load_labels, mask_dir, save_labels
 from focus.masks.prompts import Prompt, load_prompts
+from focus.offline.episodes import Episode, Recording, RecordingError, load_recording, open_reader
 from focus.probe.metrics import overlap
 from focus.runner.logging import Progress
+from focus.runner.rundir import atomic_write
 
 SOURCES = ("given", "colour", "sam2")
 SUMMARY = "masks.json"
@@ -69,7 +70,7 @@ def segment_dataset(directory: Path, source: str) -> dict[str, Any]:
         recorded = out / _SETTINGS
         if recorded.exists() and json.loads(recorded.read_text()) != settings:
             raise ConfigError(f"{out} holds masks made with other {source} settings; delete it")
-        recorded.write_text(json.dumps(settings, indent=2))
+        atomic_write(recorded, json.dumps(settings, indent=2))
         (out / SUMMARY).unlink(missing_ok=True)
         for leftover in out.glob("*.tmp.npz"):
             leftover.unlink()
@@ -95,7 +96,7 @@ def segment_dataset(directory: Path, source: str) -> dict[str, Any]:
         "seconds_this_session": time.monotonic() - began,
         **score_masks(directory, recording, list(reader.episodes), source),
     }
-    (out / SUMMARY).write_text(json.dumps(summary, indent=2))
+    atomic_write(out / SUMMARY, json.dumps(summary, indent=2))
     return summary
 
 

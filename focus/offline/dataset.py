@@ -25,10 +25,10 @@ import numpy as np
 
 from focus import provenance
 from focus.data import Replay
-from focus.data.offline import Episode, Reader, load_recording, open_reader, resize_frames
 from focus.errors import FocusError
 from focus.masks.files import load_labels, mask_dir
 from focus.masks.segment import SUMMARY
+from focus.offline.episodes import Episode, Reader, load_recording, open_reader, resize_frames
 from focus.probe.dataset import SPLITS
 
 
@@ -104,8 +104,8 @@ def _import_split(
 def import_dataset(
     directory: Path, source: str, out: Path, size: int, window: int
 ) -> dict[str, Any]:
-    """Imports the dataset in `directory` with its `source` masks into `out` (written under
-    a temporary name and renamed: never half there); returns the manifest."""
+    """Imports the dataset in `directory` with its `source` masks into `out` (written as
+    `<out>.partial` and renamed: never half there); returns the manifest."""
     recording = load_recording(directory)
     masks = mask_dir(directory, source)
     if not (masks / SUMMARY).exists():
@@ -119,7 +119,7 @@ def import_dataset(
         "train": names[: -recording.heldout_episodes],
         "heldout": names[-recording.heldout_episodes :],
     }
-    tmp = out.with_name(f"{out.name}.tmp")
+    tmp = out.with_name(f"{out.name}.partial")
     shutil.rmtree(tmp, ignore_errors=True)
     windows: dict[str, list[dict[str, Any]]] = {}
     try:

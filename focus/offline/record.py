@@ -21,13 +21,14 @@ from scipy import ndimage
 
 from focus import provenance
 from focus.config import to_dict
-from focus.data.offline import DESCRIPTION
 from focus.envs import make_env
 from focus.errors import FocusError
 from focus.masks.files import TRUTH_DIR, save_labels
 from focus.masks.prompts import PROMPTS
+from focus.offline.episodes import DESCRIPTION
 from focus.probe.dataset import SPLITS, scripted_episodes, split_rng
 from focus.runner.config import RecordConfig
+from focus.runner.rundir import atomic_write
 
 CAMERA = "agentview"
 PROPRIO_KEY = "robot0_proprio-state"  # robosuite's name for the concatenated proprio
@@ -110,7 +111,7 @@ def record_robot_dataset(
     finally:
         env.close()
     os.replace(tmp, out / EPISODES_FILE)
-    (out / PROMPTS).write_text(json.dumps(prompts))
+    atomic_write(out / PROMPTS, json.dumps(prompts))
     description = {
         "name": f"{env_name}_recorded",
         "format": "robomimic",
@@ -122,5 +123,5 @@ def record_robot_dataset(
         "heldout_episodes": record.heldout_episodes,
     }
     header = f"# Recorded by `focus offline-record --env {env_name}` (seed {seed}).\n"
-    (out / DESCRIPTION).write_text(header + yaml.safe_dump(description, sort_keys=False))
+    atomic_write(out / DESCRIPTION, header + yaml.safe_dump(description, sort_keys=False))
     return description

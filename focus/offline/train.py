@@ -1,15 +1,13 @@
 """`focus offline`: FOCUS's world model (and Dreamer's, for comparison) trained offline on a
 recorded dataset with one source's masks: the paper's real-world reconstructions.
 
-The run directory is the unit of work, like a training stage's: `config.yaml` (what the
-run is; another configuration in the same directory is an error), `data/` (the dataset
-imported once, `focus.offline.dataset`), `checkpoints/` (rolling, every
+The run directory is the unit of work, like a training stage's: `config.yaml`, `data/`
+(the dataset imported once, `focus.offline.dataset`), `checkpoints/` (rolling, every
 `checkpoint_every` updates; a rerun resumes exactly where the last one stopped), the
 probe's `metrics.csv` and `train_<model>.csv` on the held-out windows, `curves.png`,
 `recon.png` (truth, the source's masks, FOCUS's reconstruction and masks, Dreamer's) and
-`offline.json`, written last (a finished run is left as it is). The masks are the only
-segmentation there is, so they are both what FOCUS learns and what its masks are scored
-against.
+`summary.json`, written last. The masks are the only segmentation there is, so they are
+both what FOCUS learns and what its masks are scored against.
 """
 
 from __future__ import annotations
@@ -22,28 +20,22 @@ import yaml
 
 from focus import provenance
 from focus.config import to_dict
-from focus.errors import FocusError
 from focus.offline.dataset import import_dataset, shift_keys
 from focus.probe.dataset import load_split
 from focus.probe.figures import showcase, write_curves, write_grid
 from focus.probe.train import ProbeData, Schedule, frame_splits, train_world_models
 from focus.runner.config import OfflineConfig
+from focus.runner.rundir import (
+    TRAINING_CODE,
+    RunDirectory,
+    atomic_write,
+    code_digest,
+    config_digest,
+)
 
 MODEL_SIZE = 64  # the decoders' output size (focus.nets.layers.ConvDecoder)
-SUMMARY = "offline.json"
-
-
-def _claim(out: Path, resolved: dict[str, Any]) -> None:
-    """Writes `config.yaml`, or checks that the directory's run is this one."""
-    path = out / "config.yaml"
-    text = yaml.safe_dump(resolved, sort_keys=False)
-    if path.exists() and yaml.safe_load(path.read_text()) != yaml.safe_load(text):
-        raise FocusError(
-            f"{out} holds an offline run with another configuration; "
-            "use a new --out or delete the old one"
-        )
-    out.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
+# The code an offline run's results depend on: the training code, the probe's, the masks'.
+CODE = (*TRAINING_CODE, "probe/*.py", "masks/*.py", "offline/*.py")
 
 
 def run_offline(
@@ -56,9 +48,9 @@ def run_offline(
     agent_overrides: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Imports, trains for `offline.updates` (resuming), scores and draws; returns the
-    summary."""
-    if (out / SUMMARY).exists():
-        return json.loads((out / SUMMARY).read_text())
+    summary. The run directory is locked and fingerprinted like a training stage's
+    (`focus.runner.rundir`): a finished run is left as it is, another configuration or code
+    moves the old one aside."""
     resolved = {
         "dataset": str(dataset.resolve()),
         "source": source,
@@ -67,7 +59,26 @@ def run_offline(
         "log_every": log_every,
         "agent_overrides": agent_overrides or {},
     }
-    _claim(out, resolved)
+    fingerprint = {"config": config_digest(resolved), "code": code_digest(patterns=CODE)}
+    with RunDirectory(out) as run_dir:
+        if run_dir.claim(fingerprint) == "finished":
+            return run_dir.summary()
+        atomic_write(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
+        summary = _train(dataset, source, out, offline, seed, log_every, agent_overrides)
+        summary = {**resolved, **summary}
+        run_dir.write_summary(summary)
+    return summary
+
+
+def _train(
+    dataset: Path,
+    source: str,
+    out: Path,
+    offline: OfflineConfig,
+    seed: int,
+    log_every: int,
+    agent_overrides: dict[str, Any] | None,
+) -> dict[str, Any]:
     data_dir = out / "data"
     if not (data_dir / "dataset.json").exists():
         import_dataset(dataset, source, data_dir, MODEL_SIZE, offline.window)
@@ -113,8 +124,7 @@ def run_offline(
         picks,
         masks_label=f"{source} masks",
     )
-    summary = {
-        **resolved,
+    return {
         "name": manifest["name"],
         "objects": names,
         "windows": {split: len(w) for split, w in manifest["windows"].items()},
@@ -124,5 +134,3 @@ def run_offline(
         "agent_configs": trained.configs,
         "provenance": provenance.code(),
     }
-    (out / SUMMARY).write_text(json.dumps(summary, indent=2))
-    return summary

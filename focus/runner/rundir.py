@@ -38,15 +38,15 @@ class RunDirError(FocusError):
     """A run directory that cannot be used: not a directory, not writable, or in use."""
 
 
-def training_code(package: Path = PACKAGE) -> list[Path]:
-    """The source files of the training stages, sorted."""
-    return sorted(path for pattern in TRAINING_CODE for path in package.glob(pattern))
+def training_code(package: Path = PACKAGE, patterns: tuple[str, ...] = TRAINING_CODE) -> list[Path]:
+    """The source files of the training stages (or of `patterns`), sorted."""
+    return sorted(path for pattern in patterns for path in package.glob(pattern))
 
 
-def code_digest(package: Path = PACKAGE) -> str:
-    """sha256 over the training code's relative paths and contents."""
+def code_digest(package: Path = PACKAGE, patterns: tuple[str, ...] = TRAINING_CODE) -> str:
+    """sha256 over the training code's (or `patterns`') relative paths and contents."""
     digest = hashlib.sha256()
-    for path in training_code(package):
+    for path in training_code(package, patterns):
         digest.update(str(path.relative_to(package)).encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")
     return digest.hexdigest()

@@ -58,22 +58,25 @@ PROBE_DATA_CODE = [
     "focus/runner/config.py",
 ]
 PROBE_CODE = sorted(glob.glob("focus/probe/*.py"))
-PROBE_AGENT_CONFIGS = sorted(
-    {
-        f"config/agents/{name}"
-        for model in PROBE_MODELS
-        for name in agent_config_files(model, PROBE_PRESET)
-    }
+
+
+def world_model_configs(preset):
+    """The config files of the probed world models (the probe's, the offline run's)."""
+    return sorted(
+        {
+            f"config/agents/{name}"
+            for model in PROBE_MODELS
+            for name in agent_config_files(model, preset)
+        }
+    )
+
+
+PROBE_AGENT_CONFIGS = world_model_configs(PROBE_PRESET)
+OFFLINE_AGENT_CONFIGS = world_model_configs(OFFLINE_PRESET)
+MASK_CODE = sorted(
+    glob.glob("focus/masks/*.py") + ["focus/offline/episodes.py", "focus/probe/metrics.py"]
 )
-OFFLINE_AGENT_CONFIGS = sorted(
-    {
-        f"config/agents/{name}"
-        for model in PROBE_MODELS
-        for name in agent_config_files(model, OFFLINE_PRESET)
-    }
-)
-MASK_CODE = sorted(glob.glob("focus/masks/*.py") + ["focus/data/offline.py"])
-OFFLINE_CODE = sorted(glob.glob("focus/offline/*.py"))
+OFFLINE_CODE = sorted(set(TRAIN_CODE + PROBE_CODE + MASK_CODE + glob.glob("focus/offline/*.py")))
 # A recorded dataset to train on offline, when the profile names one ({results}: RESULTS).
 OFFLINE = config.get("offline")
 OFFLINE_DATASET = OFFLINE["dataset"].format(results=RESULTS) if OFFLINE else None
@@ -125,7 +128,7 @@ def probe_targets():
 def offline_targets():
     if not OFFLINE:
         return []
-    return [f"{RESULTS}/offline/{OFFLINE['source']}/offline.json"]
+    return [f"{RESULTS}/offline/{OFFLINE['source']}/summary.json"]
 
 
 def recon_targets():

@@ -53,13 +53,13 @@ if OFFLINE:
 
     rule offline:
         """FOCUS and Dreamer world models trained offline on the dataset with those masks,
-        scored on its held-out episodes, and the reconstruction figure. Only offline.json
+        scored on its held-out episodes, and the reconstruction figure. Only summary.json
         is declared: a killed job keeps its checkpoints and resumes when rerun."""
         input:
             masks=rules.segment.output[0],
             run_config=RUN_CONFIG,
             agents=OFFLINE_AGENT_CONFIGS,
-            code=TRAIN_CODE + PROBE_CODE + MASK_CODE + OFFLINE_CODE,
+            code=OFFLINE_CODE,
         output:
             offline_targets()[0],
         params:

@@ -14,7 +14,8 @@ the defaults) and the episodes; `focus.masks` adds its labelled frames and masks
 In both, `actions[t]` is the action taken at observation t (robomimic's convention). Files
 are checked whole (keys, shapes, lengths) from their headers before any episode is read.
 Images may have any size; `read(..., size)` resizes them (RGB bilinear, antialiased; depth
-and masks nearest-neighbour, which never blends two surfaces or two labels).
+and masks nearest-neighbour, which never blends two surfaces or two labels). (Not under
+focus/data: the training stages' fingerprint covers that folder, and nothing here trains.)
 """
 
 from __future__ import annotations
