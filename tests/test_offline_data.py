@@ -259,8 +259,18 @@ def test_colour_tracker_follows_an_object_through_an_occlusion():
     assert ((labels == 1) == (frames[..., 2] == 200)).all()
 
 
-def test_segment_without_a_description_is_one_error_line(tmp_path, capsys):
+def test_segment_and_offline_fail_in_one_line_before_writing(tmp_path, capsys):
     assert main(["segment", "--dataset", str(tmp_path), "--source", "colour"]) == 1
     assert capsys.readouterr().err.strip() == (
         f"focus: error: {tmp_path} has no recording.yaml (README: your own robot data)"
     )
+    _npz(tmp_path, EPISODES)
+    out = tmp_path / "run"
+    for source, message in (
+        ("colour", f"{tmp_path} has no finished colour masks: run `focus segment --dataset"),
+        ("sam3", "unknown mask source 'sam3'; valid sources: given, colour, sam2"),
+    ):
+        command = ["offline", "--dataset", str(tmp_path), "--source", source, "--out", str(out)]
+        assert main([*command, "--profile", "ci"]) == 1
+        assert capsys.readouterr().err.startswith(f"focus: error: {message}")
+        assert not out.exists()

@@ -76,9 +76,10 @@ def segment_dataset(directory: Path, source: str) -> dict[str, Any]:
             leftover.unlink()
         todo = [name for name in reader.episodes if not (out / f"{name}.npz").exists()]
         tracker = _tracker(recording, source) if todo and prompts is not None else None
-        progress = Progress(f"segment {source}", len(reader.episodes), 0, unit="episodes")
+        kept = len(reader.episodes) - len(todo)
+        progress = Progress(f"segment {source}", len(reader.episodes), kept, unit="episodes")
         began = time.monotonic()
-        for done, name in enumerate(todo, len(reader.episodes) - len(todo) + 1):
+        for done, name in enumerate(todo, kept + 1):
             episode = reader.read(name)
             if tracker is None:
                 labels = episode.masks

@@ -27,8 +27,15 @@ from focus import provenance
 from focus.data import Replay
 from focus.errors import FocusError
 from focus.masks.files import load_labels, mask_dir
-from focus.masks.segment import SUMMARY
-from focus.offline.episodes import Episode, Reader, load_recording, open_reader, resize_frames
+from focus.masks.segment import SUMMARY, source_settings
+from focus.offline.episodes import (
+    Episode,
+    Reader,
+    Recording,
+    load_recording,
+    open_reader,
+    resize_frames,
+)
 from focus.probe.dataset import SPLITS
 
 
@@ -101,18 +108,26 @@ def _import_split(
     return windows
 
 
+def segmented_recording(directory: Path, source: str) -> Recording:
+    """The description of a dataset whose `source` masks are all made; else an error
+    saying what to run."""
+    recording = load_recording(directory)
+    source_settings(recording, source)  # a known source
+    if not (mask_dir(directory, source) / SUMMARY).exists():
+        raise FocusError(
+            f"{directory} has no finished {source} masks: run "
+            f"`focus segment --dataset {directory} --source {source}` first"
+        )
+    return recording
+
+
 def import_dataset(
     directory: Path, source: str, out: Path, size: int, window: int
 ) -> dict[str, Any]:
     """Imports the dataset in `directory` with its `source` masks into `out` (written as
     `<out>.partial` and renamed: never half there); returns the manifest."""
-    recording = load_recording(directory)
+    recording = segmented_recording(directory, source)
     masks = mask_dir(directory, source)
-    if not (masks / SUMMARY).exists():
-        raise FocusError(
-            f"{directory} has no finished {source} masks: run "
-            f"`focus segment --dataset {directory} --source {source}` first"
-        )
     reader = open_reader(directory, recording)
     names = list(reader.episodes)
     split_names = {

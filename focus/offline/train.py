@@ -20,7 +20,7 @@ import yaml
 
 from focus import provenance
 from focus.config import to_dict
-from focus.offline.dataset import import_dataset, shift_keys
+from focus.offline.dataset import import_dataset, segmented_recording, shift_keys
 from focus.probe.dataset import load_split
 from focus.probe.figures import showcase, write_curves, write_grid
 from focus.probe.train import ProbeData, Schedule, frame_splits, train_world_models
@@ -59,6 +59,7 @@ def run_offline(
         "log_every": log_every,
         "agent_overrides": agent_overrides or {},
     }
+    segmented_recording(dataset, source)  # before anything is written
     fingerprint = {"config": config_digest(resolved), "code": code_digest(patterns=CODE)}
     with RunDirectory(out) as run_dir:
         if run_dir.claim(fingerprint) == "finished":
