@@ -23,7 +23,7 @@ from focus.config import to_dict
 from focus.offline.dataset import import_dataset, segmented_recording, shift_keys
 from focus.probe.dataset import load_split
 from focus.probe.figures import showcase, write_curves, write_grid
-from focus.probe.train import ProbeData, Schedule, frame_splits, train_world_models
+from focus.probe.train import ProbeData, Schedule, Trained, frame_splits, train_world_models
 from focus.runner.config import OfflineConfig
 from focus.runner.rundir import (
     TRAINING_CODE,
@@ -65,30 +65,44 @@ def run_offline(
         if run_dir.claim(fingerprint) == "finished":
             return run_dir.summary()
         atomic_write(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
-        summary = _train(dataset, source, out, offline, seed, log_every, agent_overrides)
-        summary = {**resolved, **summary}
+        data_dir = out / "data"
+        if not (data_dir / "dataset.json").exists():
+            import_dataset(dataset, source, data_dir, MODEL_SIZE, offline.window)
+        manifest = json.loads((data_dir / "dataset.json").read_text())
+        data = _probe_data(data_dir, manifest, offline)
+        schedule = Schedule(
+            offline.preset,
+            offline.updates,
+            offline.eval_every,
+            log_every,
+            offline.context,
+            offline.checkpoint_every,
+        )
+        trained = train_world_models(data, out, schedule, seed, agent_overrides)
+        write_curves(out / "metrics.csv", data.names, out / "curves.png")
+        _draw(data, trained, manifest, out / "recon.png")
+        summary = {
+            **resolved,
+            "name": manifest["name"],
+            "objects": data.names,
+            "windows": {split: len(w) for split, w in manifest["windows"].items()},
+            "updates": offline.updates,
+            "resumed_at_update": trained.resumed_at,
+            "seconds_per_update": trained.seconds_per_update,
+            "agent_configs": trained.configs,
+            "provenance": provenance.code(),
+        }
         run_dir.write_summary(summary)
     return summary
 
 
-def _train(
-    dataset: Path,
-    source: str,
-    out: Path,
-    offline: OfflineConfig,
-    seed: int,
-    log_every: int,
-    agent_overrides: dict[str, Any] | None,
-) -> dict[str, Any]:
-    data_dir = out / "data"
-    if not (data_dir / "dataset.json").exists():
-        import_dataset(dataset, source, data_dir, MODEL_SIZE, offline.window)
-    manifest = json.loads((data_dir / "dataset.json").read_text())
+def _probe_data(data_dir: Path, manifest: dict[str, Any], offline: OfflineConfig) -> ProbeData:
+    """The imported dataset as the probe's trainer takes it; moved frames from the masks."""
     names = list(manifest["objects"])
     keys = shift_keys(len(names))
     heldout = load_split(data_dir / "heldout", keys)
     moved = [heldout[f"shift_{i}"] >= offline.moved_pixels for i in range(len(names))]
-    data = ProbeData(
+    return ProbeData(
         label=manifest["name"],
         names=names,
         train_dir=data_dir / "train",
@@ -97,41 +111,17 @@ def _train(
         heldout=heldout,
         splits=frame_splits(moved, offline.context),
     )
-    schedule = Schedule(
-        offline.preset,
-        offline.updates,
-        offline.eval_every,
-        log_every,
-        offline.context,
-        offline.checkpoint_every,
-    )
-    trained = train_world_models(data, out, schedule, seed, agent_overrides)
 
-    write_curves(out / "metrics.csv", names, out / "curves.png")
+
+def _draw(data: ProbeData, trained: Trained, manifest: dict[str, Any], path: Path) -> None:
+    """The probe's grid of the held-out window in which the masks move most."""
+    heldout, names = data.heldout, data.names
     motion = sum(heldout[f"shift_{i}"].max(1) for i in range(len(names)))
-    episode, picks = showcase(motion, offline.window, 8)
+    episode, picks = showcase(motion, heldout["rgb"].shape[1], 8)
     shown = manifest["windows"]["heldout"][episode]
     title = (
         f"{manifest['name']}: held-out {shown['episode']} from frame {shown['start']}, "
-        f"{source} masks (posterior)"
+        f"{manifest['source']} masks (posterior)"
     )
-    write_grid(
-        heldout,
-        trained.predictions,
-        names,
-        title,
-        out / "recon.png",
-        episode,
-        picks,
-        masks_label=f"{source} masks",
-    )
-    return {
-        "name": manifest["name"],
-        "objects": names,
-        "windows": {split: len(w) for split, w in manifest["windows"].items()},
-        "updates": offline.updates,
-        "resumed_at_update": trained.resumed_at,
-        "seconds_per_update": trained.seconds_per_update,
-        "agent_configs": trained.configs,
-        "provenance": provenance.code(),
-    }
+    masks = f"{manifest['source']} masks"
+    write_grid(heldout, trained.predictions, names, title, path, episode, picks, masks)
