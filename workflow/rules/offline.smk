@@ -56,6 +56,7 @@ if OFFLINE:
         scored on its held-out episodes, and the reconstruction figure. Only summary.json
         is declared: a killed job keeps its checkpoints and resumes when rerun."""
         input:
+            recording=rules.segment.input.recording,
             masks=rules.segment.output[0],
             run_config=RUN_CONFIG,
             agents=OFFLINE_AGENT_CONFIGS,
@@ -65,7 +66,6 @@ if OFFLINE:
         params:
             profile=PROFILE,
             source=OFFLINE["source"],
-            dataset=OFFLINE_DATASET,
         log:
             f"{RESULTS}/logs/offline/offline_{OFFLINE['source']}.log",
         threads: TRAIN["threads"]
@@ -74,6 +74,6 @@ if OFFLINE:
             mem_mb=TRAIN["mem_mb"],
             runtime=TRAIN["runtime"],
         shell:
-            "OMP_NUM_THREADS={threads} focus offline --dataset {params.dataset} "
+            "OMP_NUM_THREADS={threads} focus offline --dataset $(dirname {input.recording}) "
             "--source {params.source} --profile {params.profile} --out $(dirname {output}) "
             "> {log} 2>&1"
