@@ -31,3 +31,7 @@ class TrainingDivergedError(FocusError):
 
 class CheckpointError(FocusError):
     """No readable checkpoint where one was expected."""
+
+
+class EnvWorkerError(FocusError):
+    """An env worker process crashed, was killed or stopped answering."""

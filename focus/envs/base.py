@@ -71,6 +71,16 @@ class SimBackend(ABC):
         """Release simulator resources."""
 
 
+def image_spaces(config: EnvConfig) -> dict[str, gym.spaces.Box]:
+    """The image observations, known from the config alone (proprio needs the simulator)."""
+    size, background = config.image_size, len(config.objects)
+    return {
+        "rgb": gym.spaces.Box(0, 255, (size, size, 3), np.uint8),
+        "depth": gym.spaces.Box(0.0, np.inf, (size, size, 1), np.float32),
+        "segmentation": gym.spaces.Box(0, background, (size, size), np.uint8),
+    }
+
+
 class ObjectCentricEnv(gym.Env):
     """Gymnasium env with the observation dict of SPEC section 2 and a 4-D action in [-1, 1]:
     end-effector position deltas (dx, dy, dz) and the gripper, +1 closing and -1 opening it in
@@ -86,13 +96,9 @@ class ObjectCentricEnv(gym.Env):
         self.config = config
         self.backend = backend
         self.object_names = list(config.objects)
-        size = config.image_size
-        n = len(self.object_names)
         self.observation_space = gym.spaces.Dict(
             {
-                "rgb": gym.spaces.Box(0, 255, (size, size, 3), np.uint8),
-                "depth": gym.spaces.Box(0.0, np.inf, (size, size, 1), np.float32),
-                "segmentation": gym.spaces.Box(0, n, (size, size), np.uint8),
+                **image_spaces(config),
                 "proprio": gym.spaces.Box(-np.inf, np.inf, (backend.proprio_dim,), np.float32),
             }
         )

@@ -1,0 +1,296 @@
+"""Batches of E envs stepped in lockstep: `LocalEnvs` in this process, `EnvPool` in E worker
+processes that own one env each and write their images into shared memory (only the
+proprio vector, reward and info are pickled per step).
+
+Both take one action per env (`send`) and then return what the envs did (`receive`), so a
+caller can work while a pool's workers step. Observations come back batched, one array per
+key with row i for env i; `reset(seeds)` and `send(actions)` address envs 0..n-1, n <= E.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import faulthandler
+import multiprocessing as mp
+import pickle
+import signal
+import traceback
+from collections.abc import Mapping, Sequence
+from multiprocessing.connection import Connection, wait
+from typing import Any, NamedTuple, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from focus.envs.base import ObjectCentricEnv, image_spaces
+from focus.envs.config import EnvConfig, load_env_config
+from focus.envs.registry import make_env
+from focus.errors import EnvWorkerError, FocusError
+
+Batch = dict[str, np.ndarray]
+REPLY_TIMEOUT = 600.0  # seconds a worker may take to build its env or answer a command
+
+
+class Stepped(NamedTuple):
+    """What n envs returned for one step each: `ends` is terminated or truncated."""
+
+    obs: Batch
+    rewards: list[float]
+    ends: list[bool]
+    infos: list[dict[str, Any]]
+
+
+class EnvBatch(Protocol):
+    num: int
+    config: EnvConfig
+    observation_space: gym.spaces.Dict
+    action_space: gym.spaces.Box
+    tasks: list[str]
+    movable: bool
+
+    def reset(self, seeds: Sequence[int]) -> tuple[Batch, list[dict[str, Any]]]: ...
+
+    def send(self, actions: np.ndarray) -> None: ...
+
+    def receive(self) -> Stepped: ...
+
+    def close(self) -> None: ...
+
+
+def _stack(observations: Sequence[Mapping[str, np.ndarray]]) -> Batch:
+    return {key: np.stack([obs[key] for obs in observations]) for key in observations[0]}
+
+
+class LocalEnvs:
+    """Envs of this process; `receive` steps them one after the other."""
+
+    def __init__(self, envs: Sequence[ObjectCentricEnv]) -> None:
+        self._envs = list(envs)
+        first = self._envs[0]
+        self.num = len(self._envs)
+        self.config = first.config
+        self.observation_space, self.action_space = first.observation_space, first.action_space
+        self.tasks, self.movable = first.tasks, first.movable
+        self._actions: np.ndarray | None = None
+
+    def reset(self, seeds: Sequence[int]) -> tuple[Batch, list[dict[str, Any]]]:
+        envs = self._envs[: len(seeds)]
+        results = [env.reset(seed=seed) for env, seed in zip(envs, seeds, strict=True)]
+        return _stack([obs for obs, _ in results]), [info for _, info in results]
+
+    def send(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def receive(self) -> Stepped:
+        actions = self._actions
+        assert actions is not None, "receive() without send()"
+        results = [env.step(a) for env, a in zip(self._envs[: len(actions)], actions, strict=True)]
+        self._actions = None
+        return Stepped(
+            _stack([r[0] for r in results]),
+            [float(r[1]) for r in results],
+            [bool(r[2] or r[3]) for r in results],
+            [r[4] for r in results],
+        )
+
+    def close(self) -> None:
+        for env in self._envs:
+            env.close()
+
+
+def _views(buffers: Mapping[str, Any], spaces: Mapping[str, gym.spaces.Box], num: int) -> Batch:
+    return {
+        key: np.frombuffer(buffers[key], dtype=space.dtype).reshape(num, *space.shape)
+        for key, space in spaces.items()
+    }
+
+
+def _serve(
+    index: int,
+    num: int,
+    name: str,
+    overrides: dict[str, Any],
+    conn: Connection,
+    buffers: dict[str, Any],
+) -> None:
+    """Worker `index` of `num`: builds env `name`, then answers reset/step/close commands
+    until closed or until the parent goes away (its end of the pipe closes)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the parent closes us
+    faulthandler.enable()  # a simulator crash prints the Python stack to the run's stderr
+    env = None
+    try:
+        env = make_env(name, **overrides)
+        images = {k: v[index] for k, v in _views(buffers, image_spaces(env.config), num).items()}
+        conn.send(("ok", (env.observation_space, env.action_space, env.movable)))
+        while True:
+            command, argument = conn.recv()
+            if command == "close":
+                return
+            if command == "reset":
+                obs, info = env.reset(seed=argument)
+                reply: tuple = (obs["proprio"], info)
+            else:
+                obs, reward, terminated, truncated, info = env.step(argument)
+                reply = (obs["proprio"], float(reward), bool(terminated or truncated), info)
+            for key, view in images.items():
+                view[...] = obs[key]
+            conn.send(("ok", reply))
+    except (EOFError, BrokenPipeError, ConnectionResetError):
+        return  # the parent is gone: nobody to answer
+    except BaseException as err:
+        _report(conn, err)
+    finally:
+        if env is not None:
+            env.close()
+
+
+def _report(conn: Connection, err: BaseException) -> None:
+    """Sends the error back: a `FocusError` as itself (its message is for users), anything
+    else as its traceback."""
+    error = err if isinstance(err, FocusError) else None
+    try:
+        pickle.dumps(error)
+    except Exception:
+        error = None
+    with contextlib.suppress(OSError):
+        conn.send(("error", (error, traceback.format_exc())))
+
+
+class EnvPool:
+    """E worker processes (spawned, so no simulator or CUDA state is forked), one env each.
+
+    A worker that crashes, is killed or stops answering raises `EnvWorkerError` in the
+    parent (with the worker's traceback where it has one); `close()` stops every worker, and
+    a worker whose parent dies exits at its next read of the pipe."""
+
+    def __init__(
+        self,
+        name: str,
+        num: int,
+        overrides: Mapping[str, Any] | None = None,
+        timeout: float = REPLY_TIMEOUT,
+    ) -> None:
+        overrides = dict(overrides or {})
+        self.name, self.num, self._timeout = name, num, timeout
+        self.config = load_env_config(name, overrides)  # config errors surface here, at once
+        self.tasks = list(self.config.tasks)
+        spaces = image_spaces(self.config)
+        context = mp.get_context("spawn")
+        buffers = {
+            key: context.RawArray("B", num * int(np.prod(space.shape)) * space.dtype.itemsize)
+            for key, space in spaces.items()
+        }
+        self._images = _views(buffers, spaces, num)
+        self._conns: list[Connection] = []
+        self._procs: list[mp.process.BaseProcess] = []
+        self._pending = 0
+        try:
+            for index in range(num):
+                parent, child = context.Pipe()
+                proc = context.Process(
+                    target=_serve,
+                    args=(index, num, name, overrides, child, buffers),
+                    name=f"focus-env-{name}-{index}",
+                    daemon=True,
+                )
+                proc.start()
+                child.close()
+                self._conns.append(parent)
+                self._procs.append(proc)
+            specs = [self._reply(i) for i in range(num)]
+        except BaseException:
+            self.close()
+            raise
+        self.observation_space, self.action_space, self.movable = specs[0]
+
+    @property
+    def pids(self) -> list[int]:
+        return [proc.pid for proc in self._procs]
+
+    def reset(self, seeds: Sequence[int]) -> tuple[Batch, list[dict[str, Any]]]:
+        self._command("reset", list(seeds))
+        replies = self._gather()
+        return self._observations([r[0] for r in replies]), [r[1] for r in replies]
+
+    def send(self, actions: np.ndarray) -> None:
+        self._command("step", list(actions))
+
+    def receive(self) -> Stepped:
+        replies = self._gather()
+        return Stepped(
+            self._observations([r[0] for r in replies]),
+            [r[1] for r in replies],
+            [r[2] for r in replies],
+            [r[3] for r in replies],
+        )
+
+    def _command(self, command: str, arguments: list[Any]) -> None:
+        assert self._pending == 0, "a command is still waiting for its replies"
+        if len(arguments) > self.num:
+            raise ValueError(f"{len(arguments)} {command} arguments for {self.num} envs")
+        for index, argument in enumerate(arguments):
+            try:
+                self._conns[index].send((command, argument))
+            except OSError:
+                raise EnvWorkerError(self._death(index)) from None
+        self._pending = len(arguments)
+
+    def _gather(self) -> list[Any]:
+        """The replies to the last command, in env order."""
+        pending, self._pending = self._pending, 0
+        return [self._reply(i) for i in range(pending)]
+
+    def _observations(self, proprios: list[np.ndarray]) -> Batch:
+        n = len(proprios)
+        obs = {key: view[:n].copy() for key, view in self._images.items()}
+        obs["proprio"] = np.stack(proprios)
+        return obs
+
+    def _reply(self, index: int) -> Any:
+        conn, proc = self._conns[index], self._procs[index]
+        ready = wait([conn, proc.sentinel], self._timeout)
+        if conn in ready:  # read what it sent even when it has exited since
+            try:
+                status, payload = conn.recv()
+            except (EOFError, OSError):
+                raise EnvWorkerError(self._death(index)) from None
+            if status == "ok":
+                return payload
+            error, trace = payload
+            if error is not None:
+                raise error
+            raise EnvWorkerError(f"env worker {index} ({self.name}) failed:\n{trace.rstrip()}")
+        if not ready:
+            raise EnvWorkerError(
+                f"env worker {index} ({self.name}, pid {proc.pid}) did not answer within "
+                f"{self._timeout:.0f} s"
+            )
+        raise EnvWorkerError(self._death(index))
+
+    def _death(self, index: int) -> str:
+        proc = self._procs[index]
+        proc.join(timeout=5.0)
+        code = proc.exitcode
+        how = (
+            "is still running but its pipe is closed"
+            if code is None
+            else f"was killed by {signal.Signals(-code).name}"
+            if code < 0
+            else f"exited with code {code}"
+        )
+        return f"env worker {index} ({self.name}, pid {proc.pid}) {how}"
+
+    def close(self) -> None:
+        """Stops every worker: asks, waits, then kills what is left. Safe to call twice."""
+        for conn, proc in zip(self._conns, self._procs, strict=True):
+            if proc.is_alive():
+                with contextlib.suppress(OSError):
+                    conn.send(("close", None))
+        for proc in self._procs:
+            proc.join(timeout=10.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+        for conn in self._conns:
+            conn.close()
+        self._conns, self._procs, self._pending = [], [], 0
