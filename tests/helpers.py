@@ -1,7 +1,7 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
 rotation of objects left at rest after a known turn; measure the gripper's response; run the
 `focus` command, optionally killed (SIGKILL) inside a chosen write; read a pipeline profile as
-Snakemake merges it."""
+Snakemake merges it; wait for processes to end."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 from collections.abc import Callable
 from itertools import pairwise
 from pathlib import Path
@@ -18,8 +19,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from focus.envs import driver
 from focus.envs.base import ObjectCentricEnv
-from focus.envs.metrics import EpisodeMetrics, rotation_angle
+from focus.envs.driver import Step
+from focus.envs.metrics import rotation_angle
 from focus.envs.scripted import still
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,23 +32,20 @@ CLOSED_BELOW, OPEN_ABOVE = 0.01, 0.07
 
 
 def run_episode(
-    env: ObjectCentricEnv, policy: Any, seed: int = 0, steps: int | None = None
+    env: ObjectCentricEnv, policy: Any, seed: int = 0
 ) -> tuple[dict[str, float], list[dict[str, Any]], list[dict[str, np.ndarray]]]:
-    """Returns (metrics row, infos, observations) of one episode, reset included."""
-    obs, info = env.reset(seed=seed)
+    """Returns (metrics row, infos, observations) of one episode of `policy(info)`, reset
+    included."""
     if hasattr(policy, "reset"):
         policy.reset()
-    metrics = EpisodeMetrics(env.tasks, env.movable)
-    metrics.reset(info)
-    infos, observations = [info], [obs]
-    for _ in range(steps or env.config.episode_steps):
-        obs, _, _, truncated, info = env.step(policy(info))
-        metrics.step(info)
-        infos.append(info)
-        observations.append(obs)
-        if truncated:
-            break
-    return metrics.row(), infos, observations
+    infos, observations = [], []
+
+    def keep(step: Step) -> None:
+        infos.append(step.info)
+        observations.append(step.obs)
+
+    row = driver.run_episode(env, seed, lambda obs, info: policy(info), keep)
+    return row, infos, observations
 
 
 def still_rotation_after_yaw(
@@ -119,3 +119,22 @@ def pipeline_config(profile: str) -> dict[str, Any]:
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     update_config(config, yaml.safe_load((ROOT / "config" / profile).read_text()))
     return config
+
+
+def processes_gone(pids: list[int], timeout: float = 20.0) -> bool:
+    """True once none of `pids` runs (exited, or a zombie nobody has reaped yet)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        alive = []
+        for pid in pids:
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    state = f.read().rsplit(")", 1)[1].split()[0]
+            except OSError:
+                continue
+            if state != "Z":
+                alive.append(pid)
+        if not alive:
+            return True
+        time.sleep(0.1)
+    return False

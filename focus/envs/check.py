@@ -12,7 +12,7 @@ import numpy as np
 
 from focus import provenance
 from focus.envs.base import ObjectCentricEnv
-from focus.envs.metrics import EpisodeMetrics
+from focus.envs.driver import run_episode
 from focus.envs.registry import make_env
 from focus.envs.scripted import GraspLift, Push
 from focus.errors import EnvCheckError
@@ -33,21 +33,17 @@ def _verify(env: ObjectCentricEnv, obs: dict[str, np.ndarray]) -> None:
 
 
 def _episode(env: ObjectCentricEnv, policy: Any, seed: int) -> tuple[dict[str, float], float]:
-    obs, info = env.reset(seed=seed)
-    metrics = EpisodeMetrics(env.tasks, env.movable)
-    metrics.reset(info)
+    """One episode of `policy(info)` (uniform actions for None), every observation verified;
+    its metrics row and agent steps per second."""
     if hasattr(policy, "reset"):
         policy.reset()
+
+    def act(obs: dict[str, np.ndarray], info: dict[str, Any]) -> np.ndarray:
+        return env.action_space.sample() if policy is None else policy(info)
+
     start = time.perf_counter()
-    steps = 0
-    truncated = False
-    while not truncated:
-        action = env.action_space.sample() if policy is None else policy(info)
-        obs, _, _, truncated, info = env.step(action)
-        _verify(env, obs)
-        metrics.step(info)
-        steps += 1
-    return metrics.row(), steps / (time.perf_counter() - start)
+    row = run_episode(env, seed, act, lambda step: _verify(env, step.obs))
+    return row, env.config.episode_steps / (time.perf_counter() - start)
 
 
 def scripted_policy(env: ObjectCentricEnv) -> Any:

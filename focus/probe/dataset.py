@@ -22,6 +22,7 @@ from focus.config import to_dict
 from focus.data import Replay
 from focus.envs import make_env
 from focus.envs.base import ObjectCentricEnv
+from focus.envs.driver import Step, run_episode
 from focus.envs.metrics import rotation_angle
 from focus.envs.scripted import GraspLift, Push, Reach
 from focus.errors import FocusError
@@ -88,27 +89,29 @@ def record_episode(
     env: ObjectCentricEnv, policy: Policy, seed: int, noise: float, rng: np.random.Generator
 ) -> list[dict[str, Any]]:
     """One episode as replay steps: observation, the action that led to it, motion keys."""
-    obs, info = env.reset(seed=seed)
-    start = {"object_pos": np.asarray(info["object_pos"]), "object_quat": info["object_quat"]}
-    action = np.zeros(env.action_space.shape, np.float32)
-    steps = []
-    for t in range(env.config.episode_steps + 1):
-        last = t == env.config.episode_steps
+    steps: list[dict[str, Any]] = []
+    start: dict[str, Any] = {}
+
+    def act(obs: dict[str, np.ndarray], info: Mapping[str, Any]) -> np.ndarray:
+        action = policy(info) + noise * rng.standard_normal(env.action_space.shape)
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    def keep(step: Step) -> None:
+        if step.first:
+            start.update(object_pos=np.asarray(step.info["object_pos"]))
+            start.update(object_quat=step.info["object_quat"])
         steps.append(
             {
-                **obs,
-                **_motion(info, start),
-                "action": action,
+                **step.obs,
+                **_motion(step.info, start),
+                "action": step.action,
                 "reward": 0.0,
-                "is_first": t == 0,
-                "is_last": last,
+                "is_first": step.first,
+                "is_last": step.last,
             }
         )
-        if last:
-            break
-        action = policy(info) + noise * rng.standard_normal(env.action_space.shape)
-        action = np.clip(action, -1.0, 1.0).astype(np.float32)
-        obs, _, _, _, info = env.step(action)
+
+    run_episode(env, seed, act, keep)
     return steps
 
 

@@ -1,0 +1,72 @@
+"""The env pool on the real rs_lift env: what its workers return, and how they fail."""
+
+import os
+import signal
+
+import numpy as np
+import pytest
+from helpers import processes_gone
+
+from focus.envs import make_env
+from focus.envs.pool import EnvPool, LocalEnvs
+from focus.errors import EnvWorkerError
+
+pytestmark = pytest.mark.slow
+SHORT = {"episode_steps": 4}
+
+
+def _assert_same(a, b):
+    """Two `Stepped` results (or reset pairs) hold identical arrays and values."""
+    obs_a, obs_b = a[0], b[0]
+    assert obs_a.keys() == obs_b.keys()
+    for key in obs_a:
+        assert obs_a[key].dtype == obs_b[key].dtype
+        np.testing.assert_array_equal(obs_a[key], obs_b[key], err_msg=key)
+    for part_a, part_b in zip(a[1:-1], b[1:-1], strict=True):
+        assert part_a == part_b
+    for info_a, info_b in zip(a[-1], b[-1], strict=True):
+        assert info_a.keys() == info_b.keys()
+        for key in info_a:
+            np.testing.assert_array_equal(np.asarray(info_a[key]), np.asarray(info_b[key]), key)
+
+
+def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worker():
+    rng = np.random.default_rng(0)
+    local = LocalEnvs([make_env("rs_lift", **SHORT) for _ in range(2)])
+    pool = EnvPool("rs_lift", 2, SHORT)
+    pids = pool.pids
+    try:
+        assert pool.observation_space == local.observation_space
+        assert (pool.tasks, pool.movable) == (local.tasks, local.movable)
+        for seeds in ([11, 12], [13, 14]):  # two episodes: the second after a reset
+            _assert_same(pool.reset(seeds), local.reset(seeds))
+            for t in range(4):
+                actions = rng.uniform(-1, 1, (2, 4)).astype(np.float32)
+                pool.send(actions)
+                local.send(actions)
+                got, expected = pool.receive(), local.receive()
+                _assert_same(got, expected)
+                assert got.ends == [t == 3] * 2
+        # A batch smaller than the pool addresses its first envs.
+        obs, infos = pool.reset([5])
+        assert obs["rgb"].shape == (1, 64, 64, 3) and len(infos) == 1
+        os.kill(pids[1], signal.SIGKILL)
+        with pytest.raises(EnvWorkerError, match=r"env worker 1 .* was killed by SIGKILL"):
+            pool.reset([1, 2])
+    finally:
+        pool.close()
+        local.close()
+    assert processes_gone(pids)
+
+
+def test_worker_errors_come_back_with_their_traceback():
+    pool = EnvPool("rs_lift", 1, SHORT)
+    pids = pool.pids
+    try:
+        pool.reset([0])
+        pool.send(np.array([["not a number"] * 4]))
+        with pytest.raises(EnvWorkerError, match=r"(?s)env worker 0 .*Traceback.*ValueError"):
+            pool.receive()
+    finally:
+        pool.close()
+    assert processes_gone(pids)
