@@ -146,3 +146,21 @@ def test_a_damaged_episode_is_named_set_aside_and_never_sampled(tmp_path, capsys
 
 def _truncate(path):
     path.write_bytes(path.read_bytes()[:-100])
+
+
+def test_interleaved_streams_are_stored_as_their_own_episodes(tmp_path):
+    """Two envs' steps arrive interleaved; each stream becomes one episode, stored when it
+    ends, and truncation forgets the episodes still in progress."""
+    replay = Replay(tmp_path, capacity=10_000)
+    rng = np.random.default_rng(0)
+    for t in range(6):
+        replay.add(_step(1, t, t == 5, rng), stream=1)
+        if t < 4:
+            replay.add(_step(0, t, t == 3, rng), stream=0)
+    stored = [np.load(tmp_path / f"ep_{i:08d}" / "reward.npy") for i in range(2)]
+    assert [r.tolist() for r in stored] == [[0.0] * 4, [1.0] * 6]  # in the order they ended
+    replay.add(_step(0, 0, False, rng), stream=0)
+    replay.add(_step(1, 0, False, rng), stream=1)
+    replay.truncate(replay.last_id)
+    replay.add(_step(2, 0, True, rng), stream=1)  # a one-step episode: nothing carried over
+    assert (replay.episodes, replay.steps) == (3, 11)

@@ -114,7 +114,8 @@ def _verify(folder: Path, keys: list[str]) -> None:
 
 class Replay:
     """`add(step)` one step at a time (the step dict holds the observation keys, `action`
-    that led to it, `reward`, `is_first`, and `is_last` to close the episode);
+    that led to it, `reward`, `is_first`, and `is_last` to close the episode); steps of
+    several envs interleave as streams (`add(step, stream)`), one episode in progress each;
     `sample(batch, length)` uniform sequences that never cross episode boundaries.
     `capacity` is in steps; the oldest episodes are deleted beyond it. `extra_keys` are
     further float32 scalars stored per step (e.g. one reward per sparse task)."""
@@ -126,7 +127,7 @@ class Replay:
         self.dtypes = {**STORED_DTYPES, **dict.fromkeys(extra_keys, np.float32)}
         self.directory.mkdir(parents=True, exist_ok=True)
         self.capacity = capacity
-        self._current: dict[str, list[np.ndarray]] = {}
+        self._current: dict[int, dict[str, list[np.ndarray]]] = {}  # stream -> episode
         self._episodes: list[tuple[str, int]] = []  # (name, length)
         self._columns: dict[str, dict[str, _Column]] = {}
         self._fds: OrderedDict[Path, int] = OrderedDict()
@@ -178,26 +179,26 @@ class Replay:
             return False
         return True
 
-    def add(self, step: dict[str, Any]) -> None:
+    def add(self, step: dict[str, Any], stream: int = 0) -> None:
+        current = self._current.setdefault(stream, {})
         for key, dtype in self.dtypes.items():
-            self._current.setdefault(key, []).append(np.asarray(step[key], dtype=dtype))
+            current.setdefault(key, []).append(np.asarray(step[key], dtype=dtype))
         if step.get("is_last", False):
-            self._flush()
+            self._flush(self._current.pop(stream))
 
-    def _flush(self) -> None:
+    def _flush(self, episode: dict[str, list[np.ndarray]]) -> None:
         name = f"{_EPISODE_PREFIX}{self._next_id:08d}"
         self._next_id += 1
         tmp = self.directory / f"{name}{_TMP_SUFFIX}"
         tmp.mkdir()
         files = {}
-        for key, rows in self._current.items():
+        for key, rows in episode.items():
             path = tmp / f"{key}.npy"
             np.save(path, np.stack(rows))
             files[key] = {"bytes": path.stat().st_size, "crc32": _crc32(path)}
-        meta = {"length": len(self._current["reward"]), "files": files}
+        meta = {"length": len(episode["reward"]), "files": files}
         (tmp / "meta.json").write_text(json.dumps(meta))
         os.replace(tmp, self.directory / name)
-        self._current = {}
         self._index(name)
         self._evict()
 
@@ -219,7 +220,7 @@ class Replay:
         return self._next_id - 1
 
     def truncate(self, last_id: int) -> None:
-        """Forgets the episode in progress and deletes episodes newer than `last_id`."""
+        """Forgets the episodes in progress and deletes episodes newer than `last_id`."""
         self._current = {}
         while self._episodes and int(self._episodes[-1][0][len(_EPISODE_PREFIX) :]) > last_id:
             self._delete(len(self._episodes) - 1)
