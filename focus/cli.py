@@ -316,6 +316,9 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"focus: error: {err} (--verbose shows where)", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("focus: interrupted (a training run resumes when rerun)", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -101,14 +101,20 @@ _KILLER = textwrap.dedent(
 )
 
 
-def focus_process(arguments: list[str], kill_at: tuple[str, int] | None = None, cwd: Path = ROOT):
+def focus_command(
+    arguments: list[str], kill_at: tuple[str, int] | None = None, cwd: Path = ROOT
+) -> tuple[list[str], dict[str, str]]:
+    """The command line and environment of `focus_process`, for a process run otherwise."""
     command = [sys.executable, "-m", "focus.cli"]
     if kill_at is not None:
         command = [sys.executable, "-c", _KILLER, kill_at[0], str(kill_at[1])]
     env = {**os.environ, "PYTHONPATH": str(cwd)}  # the checkout's `focus`, not the installed one
-    return subprocess.run(
-        command + arguments, capture_output=True, text=True, cwd=cwd, env=env, check=False
-    )
+    return command + arguments, env
+
+
+def focus_process(arguments: list[str], kill_at: tuple[str, int] | None = None, cwd: Path = ROOT):
+    command, env = focus_command(arguments, kill_at, cwd)
+    return subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env, check=False)
 
 
 def pipeline_config(profile: str) -> dict[str, Any]:

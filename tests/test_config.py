@@ -133,3 +133,22 @@ def test_agent_hyperparameters_are_range_checked(override, message):
 
     with pytest.raises(ConfigError, match=message):
         load_agent_config("focus", "small", override)
+
+
+def test_env_counts_are_range_checked_and_rounds_must_divide_the_schedules():
+    from focus.runner.config import check_rounds, load_run_config
+
+    assert load_run_config("paper").envs.num == 10
+    for num in (0, 257):
+        with pytest.raises(ConfigError, match=r"'envs\.num' must be >= 1 and <= 256"):
+            load_run_config("ci", {"envs": {"num": num}})
+    with pytest.raises(ConfigError, match=r"'envs\.overlap' must be bool"):
+        load_run_config("ci", {"envs": {"overlap": "yes"}})
+    lift = load_env_config("rs_lift")  # 250-frame episodes
+    for profile in ("ci", "quick", "paper"):
+        config = load_run_config(profile)
+        check_rounds(config, load_env_config("rs_lift", config.env_overrides))
+    with pytest.raises(ConfigError, match=r"envs.num=3 on rs_lift: eval_every=10000 .* 750"):
+        check_rounds(load_run_config("paper", {"envs": {"num": 3}}), lift)
+    with pytest.raises(ConfigError, match=r"seed_frames=4002 is not a multiple of 20 frames"):
+        check_rounds(load_run_config("paper", {"seed_frames": 4002}), lift)

@@ -2,13 +2,16 @@
 
 import csv
 import json
+import os
 import shutil
 import signal
+import subprocess
+import time
 from pathlib import Path
 
 import pytest
 import torch
-from helpers import focus_process
+from helpers import ROOT, focus_command, processes_gone
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.errors import ConfigError, FocusError
@@ -18,6 +21,7 @@ from focus.runner.loop import RunSpec, run_stage
 pytestmark = pytest.mark.slow
 AGENTS = list(AGENT_NAMES)
 RUN_FILES = ["config.yaml", "episodes.csv", "eval.csv", "train.csv", "summary.json"]
+GOLDEN = Path(__file__).parent / "data" / "serial_explore"
 
 
 def _episodes(run_dir: Path) -> list[dict]:
@@ -116,24 +120,6 @@ def test_random_control_explores_resumes_and_never_learns(tmp_path):
         run_stage(RunSpec("adapt", "rs_lift", CONTROL, 0, tmp_path / "a", "ci", source=run_dir))
 
 
-def test_kill_inside_a_replay_write_then_resume_loses_and_duplicates_nothing(tmp_path):
-    """Dreamer (12 episodes, a checkpoint after each) killed while the 4th episode's replay
-    files are renamed into place; the rerun resumes from the 3rd episode's checkpoint."""
-    run_dir = tmp_path / "killed"
-    arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--profile", "ci"]
-    arguments += ["--run-dir", str(run_dir), "--set", "explore.frames=600"]
-    arguments += ["--set", "checkpoint_every=50"]
-    killed = focus_process(arguments, kill_at=("ep_", 4))
-    assert killed.returncode == -signal.SIGKILL
-    assert len(_episodes(run_dir)) == 3 and len(list((run_dir / "replay").glob("*.tmp"))) == 1
-    result = focus_process(arguments)
-    assert result.returncode == 0, result.stderr[-3000:]
-    _check_run_dir(run_dir, 600)
-    assert len(_episodes(run_dir)) == 12
-    episodes = sorted(p.name for p in (run_dir / "replay").iterdir())
-    assert episodes == [f"ep_{i:08d}" for i in range(12)]
-
-
 def test_adapt_refuses_a_source_of_another_agent_env_or_config(explored, tmp_path):
     run_dir = tmp_path / "adapt"
     cases = [
@@ -147,6 +133,176 @@ def test_adapt_refuses_a_source_of_another_agent_env_or_config(explored, tmp_pat
         with pytest.raises(FocusError, match=message):
             run_stage(spec)
     assert not run_dir.exists()
+
+
+def _rows(path: Path) -> list[dict[str, float]]:
+    with path.open(newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def test_serial_loop_reproduces_the_loop_before_the_env_pool(tmp_path):
+    """`envs: {num: 1, overlap: false}` is the loop as it was: the same episodes, updates,
+    evaluations and train.csv as `tests/data/serial_explore/`, which the loop before the env
+    pool wrote for this command (commits affac27 and 038aecb, the same files). The tolerance
+    only allows for another CPU's rounding; on the machine that wrote them they are equal."""
+    overrides = {"explore": {"frames": 150}, "train_every": 10}
+    overrides["envs"] = {"num": 1, "overlap": False}
+    run_stage(RunSpec("explore", "rs_lift", "dreamer", 0, tmp_path, "ci", run_overrides=overrides))
+    for name in ("episodes", "eval", "train"):
+        got, expected = _rows(tmp_path / f"{name}.csv"), _rows(GOLDEN / f"{name}.csv")
+        if name == "episodes":
+            assert [row.pop("worker") for row in got] == [0.0] * len(expected)
+        assert len(got) == len(expected) and got[0].keys() == expected[0].keys(), name
+        for row, want in zip(got, expected, strict=True):
+            assert row == pytest.approx(want, rel=1e-6, abs=1e-9), name
+
+
+def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
+    """E = 2, episodes of 5 agent steps (10 frames; a round is 20 frames, an agent step of
+    both envs 4): updates per `train_every` frames after the seed phase, evaluations,
+    rolling and milestone checkpoints all land on their frames."""
+    seed_frames, train_every, repeat = 40, 6, 2
+    overrides = {
+        "explore": {"frames": 200},
+        "seed_frames": seed_frames,
+        "train_every": train_every,
+        "eval_every": 60,
+        "eval_episodes": 3,
+        "checkpoint_every": 40,
+        "milestones": [80, 200],
+        "env_overrides": {"episode_steps": 5},
+    }
+    summary = run_stage(
+        RunSpec(
+            "explore",
+            "rs_lift",
+            "dreamer",
+            0,
+            tmp_path,
+            "ci",
+            run_overrides=overrides,
+            agent_overrides={"batch_size": 2, "batch_length": 4},
+        )
+    )
+    assert (summary["frames"], summary["episodes"], summary["evaluations"]) == (200, 20, 4)
+    episodes = _episodes(tmp_path)
+    assert [int(r["worker"]) for r in episodes] == [0, 1] * 10
+    assert [int(r["frame"]) for r in episodes] == list(range(10, 201, 10))
+    # Frames after the seed phase, counted at each agent step of both envs (the step that
+    # reaches seed_frames counts whole, as in the serial loop).
+    counted = {f: f - seed_frames + repeat for f in range(seed_frames, 201, 4)}
+    train = _rows(tmp_path / "train.csv")
+    assert summary["updates"] == len(train) == counted[200] // train_every
+    for k, row in enumerate(train, start=1):
+        assert row["updates"] == k
+        assert row["frame"] == min(f for f, n in counted.items() if n >= k * train_every)
+    assert [r["frame"] for r in _rows(tmp_path / "eval.csv")] == [60, 120, 180, 200]
+    folder = tmp_path / "checkpoints"
+    assert sorted(p.name for p in folder.glob("frames_*")) == [
+        "frames_000000080.pt",
+        "frames_000000200.pt",
+    ]
+    last, previous = (checkpoint.load_latest(folder), torch.load(folder / checkpoint.PREVIOUS))
+    assert (last["counters"]["frames"], previous["counters"]["frames"]) == (200, 160)
+    assert last["clocks"] == {"train": counted[200] // train_every, "eval": 3, "checkpoint": 5}
+    assert sorted(p.name for p in (tmp_path / "replay").glob("ep_*")) == [
+        f"ep_{i:08d}" for i in range(20)
+    ]
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+def _workers(pid: int, timeout: float = 120) -> list[int]:
+    """The env worker processes of run `pid` (spawned multiprocessing children)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = []
+        for kid in _children(pid):
+            try:
+                if b"spawn_main" in Path(f"/proc/{kid}/cmdline").read_bytes():
+                    found.append(kid)
+            except OSError:
+                continue
+        if len(found) == 2:
+            return found
+        time.sleep(0.1)
+    raise AssertionError(f"run {pid} never had its 2 env workers")
+
+
+def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path):
+    """Dreamer, 8 episodes of two workers, a checkpoint after each round of two. kill -9 of
+    one env worker, Ctrl-C, and kill -9 of the run inside a replay write (the second
+    episode's files renamed into place) each stop it with no worker left behind; each rerun
+    resumes, and the finished run has every episode once, in order, the workers' in turn."""
+    run_dir = tmp_path / "run"
+    arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--profile", "ci"]
+    arguments += ["--run-dir", str(run_dir), "--set", "explore.frames=400"]
+    stderr = tmp_path / "stderr.txt"
+
+    def start(kill_at: tuple[str, int] | None = None) -> subprocess.Popen:
+        command, env = focus_command(arguments, kill_at)
+        with stderr.open("w") as err:
+            return subprocess.Popen(
+                command,
+                stdout=subprocess.DEVNULL,
+                stderr=err,
+                cwd=ROOT,
+                env=env,
+                start_new_session=True,
+            )
+
+    def wait_for(episodes: int, process: subprocess.Popen) -> None:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and process.poll() is None:
+            rows = _episodes(run_dir) if (run_dir / "episodes.csv").exists() else []
+            if len(rows) >= episodes:
+                return
+            time.sleep(0.1)
+        raise AssertionError(f"no {episodes} episodes: {stderr.read_text()[-2000:]}")
+
+    def stopped(process: subprocess.Popen, workers: list[int], how: str) -> int:
+        code = process.wait(timeout=60)
+        assert processes_gone(workers), f"workers left behind after {how}"
+        assert not (run_dir / "summary.json").exists()
+        return code
+
+    process = start()
+    workers = _workers(process.pid)
+    wait_for(2, process)
+    os.kill(workers[1], signal.SIGKILL)
+    assert stopped(process, workers, "a worker's kill -9") == 1
+    text = stderr.read_text()
+    assert "env worker 1" in text and "killed by SIGKILL" in text and "resumes" in text
+    process = start()
+    workers = _workers(process.pid)
+    wait_for(4, process)
+    os.killpg(process.pid, signal.SIGINT)
+    assert stopped(process, workers, "Ctrl-C") == 130
+    restored = checkpoint.load_latest(run_dir / "checkpoints")["counters"]["episodes"]
+    process = start(kill_at=("ep_", 2))
+    workers = _workers(process.pid)
+    assert stopped(process, workers, "kill -9 of the run") == -signal.SIGKILL
+    assert len(_episodes(run_dir)) == restored  # a round's rows follow its episodes' files
+    assert len(list((run_dir / "replay").glob("*.tmp"))) == 1
+    process = start()
+    workers = _workers(process.pid)
+    assert process.wait(timeout=300) == 0, stderr.read_text()[-3000:]
+    assert processes_gone(workers)
+    _check_run_dir(run_dir, 400)
+    assert [int(r["worker"]) for r in _episodes(run_dir)] == [0, 1] * 4
+    assert sorted(p.name for p in (run_dir / "replay").iterdir()) == [
+        f"ep_{i:08d}" for i in range(8)
+    ]
 
 
 def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):

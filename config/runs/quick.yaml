@@ -6,13 +6,14 @@ adapt: {frames: 1000}
 dense: {frames: 3000}
 seed_frames: 500
 train_every: 25
-eval_every: 750
+eval_every: 500
 eval_episodes: 1
 milestones: [1500]
 checkpoint_every: 500
 log_every: 5
 replay_capacity: 100000
 keep_replay: true
+envs: {num: 2, overlap: true}   # two worker processes; rounds of 2 episodes (500 frames)
 env_overrides: {}
 # World-model probe: scripted interaction episodes, FOCUS and Dreamer world models trained on
 # identical batches, scored on held-out episodes. A few minutes per env, to fit `make

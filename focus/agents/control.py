@@ -8,21 +8,22 @@ import gymnasium as gym
 import numpy as np
 
 
-def uniform_action(space: gym.spaces.Box, rng: np.random.Generator) -> np.ndarray:
-    """One action drawn uniformly from the box `space` (also the agents' seed phase)."""
-    return rng.uniform(space.low, space.high).astype(space.dtype)
+def uniform_actions(space: gym.spaces.Box, rng: np.random.Generator, n: int) -> np.ndarray:
+    """n actions drawn uniformly from the box `space`, as an (n, ...) array (also the
+    agents' seed phase). Row by row, the draws are those of n single draws."""
+    return rng.uniform(space.low, space.high, (n, *space.shape)).astype(space.dtype)
 
 
 class RandomControl:
-    """Acts like an agent (`policy`, `state_dict`) in every mode; its only state is `rng`,
-    which the run checkpoints."""
+    """Acts like an agent (`policy` on a batch of observations, `state_dict`) in every mode;
+    its only state is `rng`, which the run checkpoints."""
 
     def __init__(self, act_space: gym.spaces.Box, rng: np.random.Generator) -> None:
         self.space = act_space
         self.rng = rng
 
     def policy(self, obs: dict[str, np.ndarray], state: None, mode: str) -> tuple[np.ndarray, None]:
-        return uniform_action(self.space, self.rng), None
+        return uniform_actions(self.space, self.rng, len(obs["proprio"])), None
 
     def state_dict(self) -> dict[str, Any]:
         return {}

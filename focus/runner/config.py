@@ -17,6 +17,7 @@ from focus.config import (
     merge,
     read_yaml,
 )
+from focus.envs.config import EnvConfig
 from focus.errors import ConfigError
 
 RUNS_DIR = CONFIG_DIR / "runs"
@@ -26,6 +27,15 @@ PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe t
 @dataclass(frozen=True)
 class StageBudget:
     frames: PositiveInt
+
+
+@dataclass(frozen=True)
+class EnvsConfig:
+    """How many envs a run steps, and where (`focus.envs.pool`)."""
+
+    # Envs stepped in lockstep, one worker process each (a round is `num` episodes).
+    num: Annotated[int, Bounds(low=1, high=256)]
+    overlap: bool  # updates run while the workers step; num 1 without overlap: no worker
 
 
 @dataclass(frozen=True)
@@ -86,6 +96,7 @@ class RunConfig:
     replay_capacity: PositiveInt  # agent steps
     keep_replay: bool  # adaptation continues with the exploration replay
     env_overrides: dict[str, Any]  # applied to every env of the profile
+    envs: EnvsConfig
     probe: ProbeConfig
     offline: OfflineConfig
 
@@ -106,6 +117,27 @@ def load_run_config(profile: str, overrides: dict[str, Any] | None = None) -> Ru
     _validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")
     _validate_schedule("offline", config.offline, config.offline.window, "window")
     return config
+
+
+def check_rounds(config: RunConfig, env: EnvConfig) -> None:
+    """Rounds of `envs.num` episodes end on every schedule point, so that evaluations,
+    checkpoints and the end of the seed phase land on their frames exactly."""
+    num = config.envs.num
+    step = num * env.action_repeat
+    round_frames = step * env.episode_steps
+    periods = {
+        "eval_every": (config.eval_every, round_frames),
+        "checkpoint_every": (config.checkpoint_every, round_frames),
+        **{f"milestone {m}": (m, round_frames) for m in config.milestones},
+        "seed_frames": (config.seed_frames, step),
+    }
+    for name, (value, unit) in periods.items():
+        if value % unit:
+            raise ConfigError(
+                f"envs.num={num} on {env.name}: {name}={value} is not a multiple of "
+                f"{unit} frames ({'an agent step' if unit == step else 'a round'} of {num} "
+                "envs); choose envs.num so that it is"
+            )
 
 
 def _validate_schedule(
