@@ -9,6 +9,7 @@ device: FLOPs / throughput when compute-bound, ops x launch latency when latency
 Also times the chunked particle-based entropy at M = 16,384 points of 2,304 dims.
 
     python benchmarks/bench_update.py [--presets paper small] [--repeats 3] [--objects 2]
+        [--compile]   (also each agent with `compile: true`, after a warm-up that compiles)
 """
 
 from __future__ import annotations
@@ -126,10 +127,10 @@ class OpCounter(TorchDispatchMode):
 
 
 def measure(
-    name: str, preset: str, objects: int, repeats: int
+    name: str, preset: str, objects: int, repeats: int, compile_: bool = False
 ) -> tuple[float, float, float, float, int]:
     """ms per update, ms per world-model step, peak MB, GFLOP and ops per update."""
-    cfg = load_agent_config(name, preset)
+    cfg = load_agent_config(name, preset, {"compile": compile_})
     obs, act = spaces(objects)
     agent = make_agent(name, obs, act, cfg)
     device = agent.device
@@ -149,6 +150,8 @@ def measure(
         sync(device)
         model = (time.perf_counter() - start) / repeats * 1000
     peak = memory.peak
+    if compile_:
+        return full, model, peak, math.nan, 0  # counted on the eager agent
     with FlopCounterMode(display=False, custom_mapping=DISTANCES) as flops, OpCounter() as ops:
         agent.update(data)
     return full, model, peak, flops.get_total_flops() / 1e9, ops.ops
@@ -160,6 +163,9 @@ def main() -> None:
     parser.add_argument("--agents", nargs="+", default=list(AGENTS))
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--objects", type=int, default=2)
+    parser.add_argument(
+        "--compile", action="store_true", help="also time each agent with compile: true"
+    )
     args = parser.parse_args()
     device = "cuda" if torch.cuda.is_available() else f"cpu ({torch.get_num_threads()} threads)"
     print(f"device: {device}; objects: {args.objects}; peak MB: CUDA allocator or process RSS")
@@ -188,6 +194,15 @@ def main() -> None:
                 f"{name:<8} {preset:<6} {full[name]:>10.1f} {model:>11.1f} {peak:>9.0f} "
                 f"{gflop[name]:>8.1f} {ops:>7}"
             )
+            if args.compile:
+                compiled, model, peak, _, _ = measure(
+                    name, preset, args.objects, args.repeats, compile_=True
+                )
+                label = f"{name}+c"
+                print(
+                    f"{label:<8} {preset:<6} {compiled:>10.1f} {model:>11.1f} {peak:>9.0f} "
+                    f"(compile: true; eager / compiled {full[name] / compiled:.2f})"
+                )
         if "focus" in full and "dreamer" in full:
             print(
                 f"FOCUS / Dreamer ({preset}): update time {full['focus'] / full['dreamer']:.2f}, "

@@ -1,0 +1,282 @@
+"""Loop throughput: the serial loop against the env pool with overlap, side by side in one
+process, and a projection of one paper exploration run's wall time.
+
+1. The env pool alone (uniform actions, no learning): one env in this process, then the
+   pool at E = 1, 2, ...; frames/s, speed-up over the one env, memory per worker (PSS and
+   private MB, from /proc).
+2. The training loop (`focus explore` of --agent on --env, with --profile's schedule and
+   --preset agents, --frames per run): the serial loop (envs {num: 1, overlap: false}, the
+   loop as it was) and the pool with overlap at E = 1, 2, ...; end-to-end frames/s and
+   updates/s over the run (start-up excluded), the same frames/s without the evaluations'
+   time, the shares of its wall time, and the speed-ups over the serial loop.
+3. A PROJECTION, not a measurement: one exploration run of the paper profile on a node of
+   --cores cores, from the rates measured above (one env's step time, the act and
+   per-step bookkeeping times of the largest E, eval time per step, the time to save a
+   paper-size checkpoint) and --t-update seconds per paper-size update: with overlap a step
+   of E envs costs act + max(simulation, its updates) + bookkeeping; serially, their sum.
+
+    python benchmarks/bench_loop.py [--env rs_lift] [--ms-env ms_banana] [--agent focus]
+        [--preset small] [--profile quick] [--frames 2000] [--envs 1 2] [--cores 16]
+        [--t-update 0.1]
+
+ManiSkill envs need assets (`focus assets download`, or MS_ASSET_DIR pointing at generated
+ones); a ManiSkill env whose assets are missing is skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from focus.envs import make_env
+from focus.envs.config import load_env_config
+from focus.envs.driver import run_episodes
+from focus.envs.pool import EnvBatch, EnvPool, LocalEnvs
+from focus.errors import ConfigError, MissingAssetsError
+from focus.runner.config import check_rounds, load_run_config
+
+# torch and the runner are imported where they are used: the pool's spawned workers import
+# this module again, and should carry only what an env needs.
+
+PARTS = ("step", "act", "update", "replay", "eval", "checkpoint", "logging")
+
+
+def memory_mb(pid: int) -> tuple[float, float]:
+    """(PSS, private) MB of process `pid`."""
+    values = {}
+    for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines()[1:]:
+        key, value, *_ = line.split()
+        values[key.rstrip(":")] = int(value) / 1024
+    return values["Pss"], values["Private_Clean"] + values["Private_Dirty"]
+
+
+def random_rates(envs: EnvBatch, steps: int, rng: np.random.Generator) -> tuple[float, float]:
+    """Frames/s of whole episodes of uniform actions on all E envs, through the driver, and
+    this process's CPU seconds per env step (the pool's and driver's own cost)."""
+    config = envs.config
+    rounds = max(1, round(steps / config.episode_steps))
+    envs.reset(list(range(envs.num)))  # warm-up: the first reset builds render state
+
+    def act(obs: dict, infos: list) -> np.ndarray:
+        return rng.uniform(-1, 1, (envs.num, 4)).astype(np.float32)
+
+    start, cpu = time.perf_counter(), time.process_time()
+    for r in range(rounds):
+        run_episodes(envs, [r * envs.num + i for i in range(envs.num)], act)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    env_steps = rounds * envs.num * config.episode_steps
+    return env_steps * config.action_repeat / wall, cpu / env_steps
+
+
+def bench_pool(name: str, counts: list[int], steps: int) -> tuple[float, float] | None:
+    """Prints the pool-alone table of env `name`; returns one env's seconds per agent step
+    in this process and this process's CPU seconds per env step with the largest pool."""
+    rng = np.random.default_rng(0)
+    try:
+        local = LocalEnvs([make_env(name)])
+    except MissingAssetsError:
+        print(f"{name}: skipped, ManiSkill assets missing (focus assets download)")
+        return None
+    try:
+        single, _ = random_rates(local, steps, rng)
+    finally:
+        local.close()
+    print(f"\n{name}, uniform actions, no learning ({steps} agent steps per env):")
+    print(
+        f"{'envs':<16} {'frames/s':>9} {'speed-up':>9} {'PSS MB/worker':>14} "
+        f"{'private MB':>11} {'parent CPU ms/env step':>23}"
+    )
+    print(f"{'1 in-process':<16} {single:>9.1f} {1.0:>9.2f}")
+    for num in counts:
+        pool = EnvPool(name, num)
+        try:
+            rate, parent = random_rates(pool, steps, rng)
+            memory = [memory_mb(pid) for pid in pool.pids]
+        finally:
+            pool.close()
+        pss, private = (float(np.mean(column)) for column in zip(*memory, strict=True))
+        label = f"pool E={num}"
+        print(
+            f"{label:<16} {rate:>9.1f} {rate / single:>9.2f} {pss:>14.0f} {private:>11.0f} "
+            f"{parent * 1000:>23.2f}"
+        )
+    return load_env_config(name).action_repeat / single, parent
+
+
+def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
+    """Prints the loop table; returns each run's summary with its mode and E."""
+    import torch
+
+    from focus.runner.loop import RunSpec, run_stage
+
+    print(
+        f"\nloop: explore {args.env} {args.agent}, profile {args.profile} schedule, "
+        f"{args.preset} preset, {args.frames} frames per run, device "
+        f"{'cuda' if torch.cuda.is_available() else 'cpu'} ({torch.get_num_threads()} threads)"
+    )
+    shares = " ".join(f"{p:>6}" for p in PARTS)
+    print(
+        f"{'mode':<18} {'frames/s':>9} {'updates/s':>10} {'speed-up':>9} "
+        f"{'w/o eval':>9} {'speed-up':>9}  % of wall: {shares}"
+    )
+    modes = [("serial", 1, False)] + [("pool+overlap", num, True) for num in counts]
+    runs = []
+    for mode, num, overlap in modes:
+        overrides = {
+            "explore": {"frames": args.frames},
+            "agent_preset": args.preset,
+            "envs": {"num": num, "overlap": overlap},
+        }
+        with tempfile.TemporaryDirectory() as run_dir:
+            spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.profile)
+            summary = run_stage(replace(spec, run_overrides=overrides))
+        wall = summary["wall_seconds_last_session"]
+        parts = summary["wall_seconds_by_part"]
+        training = summary["frames"] / (wall - parts.get("eval", 0.0))
+        summary.update(mode=mode, num=num, rate=summary["frames"] / wall, training=training)
+        runs.append(summary)
+        speed = summary["rate"] / runs[0]["rate"]
+        shares = " ".join(f"{100 * parts.get(p, 0.0) / wall:>6.1f}" for p in PARTS)
+        label = mode if mode == "serial" else f"{mode} E={num}"
+        print(
+            f"{label:<18} {summary['rate']:>9.1f} {summary['updates'] / wall:>10.2f} "
+            f"{speed:>9.2f} {training:>9.1f} {training / runs[0]['training']:>9.2f}  "
+            f"{'':>10} {shares}"
+        )
+    return runs
+
+
+def paper_checkpoint_seconds(name: str, agent: str) -> tuple[float, float]:
+    """(seconds, MB) to save a checkpoint of a paper-size agent for env `name`: its state and
+    Adam's two moments per parameter (their size after the first update)."""
+    import torch
+
+    from focus.agents import load_agent_config, make_agent
+    from focus.runner import checkpoint
+
+    env = make_env(name)
+    spaces = env.observation_space, env.action_space
+    env.close()
+    model = make_agent(agent, *spaces, load_agent_config(agent, "paper", {"device": "cpu"}))
+    state = model.state_dict()
+    modules = [model.wm, model.task] + ([model.expl] if model.expl is not None else [])
+    params = [p.detach() for m in modules for p in m.parameters()]
+    state["moments"] = [torch.zeros_like(p) for p in params for _ in range(2)]
+    size = sum(p.numel() * p.element_size() for p in params) * 3 / 2**20
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        checkpoint.save(Path(folder), state)
+        return time.perf_counter() - start, size
+
+
+def project(args: argparse.Namespace, runs: list[dict], t_sim: float, t_pool: float) -> None:
+    """Prints the projection of one paper exploration run (serial and pool + overlap)."""
+    import torch
+
+    paper = load_run_config("paper")
+    env = load_env_config(args.env)
+    repeat, steps_per_episode = env.action_repeat, env.episode_steps
+    frames, num = paper.explore.frames, paper.envs.num
+    updates = (frames - paper.seed_frames + repeat) // paper.train_every
+    evals = frames // paper.eval_every
+    t_ckpt, ckpt_mb = paper_checkpoint_seconds(args.env, args.agent)
+    checkpoints = frames // paper.checkpoint_every + len(paper.milestones)
+    pool = {run["num"]: run for run in runs if run["mode"] != "serial"}
+    largest, serial = pool[max(pool)], runs[0]
+
+    def per_step(run: dict) -> tuple[float, float]:
+        """Seconds per step of its E envs: act, and bookkeeping (replay, logs) per env."""
+        parts, n = run["wall_seconds_by_part"], run["num"]
+        steps = run["frames"] / (n * repeat)
+        book = (parts.get("replay", 0.0) + parts.get("logging", 0.0)) / (steps * n)
+        return parts.get("act", 0.0) / steps, book
+
+    t_act, t_book = per_step(largest)
+    t_act_1, t_book_1 = per_step(serial)
+    # An evaluation step of the serial run: one env and the policy's mean action.
+    eval_episodes = serial["evaluations"] * load_run_config(args.profile).eval_episodes
+    t_eval = serial["wall_seconds_by_part"]["eval"] / (eval_episodes * steps_per_episode)
+    sim = t_sim * max(1.0, num / max(args.cores - 1, 1))  # one core for the learner
+    u = num * repeat / paper.train_every
+    eval_steps = evals * math.ceil(paper.eval_episodes / num) * steps_per_episode
+    pool_s = (
+        frames / (num * repeat) * (t_act + max(sim, u * args.t_update) + num * (t_book + t_pool))
+        + eval_steps * t_eval
+        + checkpoints * t_ckpt
+    )
+    serial_s = (
+        frames / repeat * (t_act_1 + t_sim + t_book_1)
+        + updates * args.t_update
+        + evals * paper.eval_episodes * steps_per_episode * t_eval
+        + checkpoints * t_ckpt
+    )
+    print(
+        f"\nPROJECTION (not a measurement): one paper exploration run of {args.agent} on "
+        f"{args.env}: {frames} frames, {updates} updates at t_update = {args.t_update} s "
+        f"(given), {evals} evaluations of {paper.eval_episodes} episodes, {checkpoints} "
+        f"checkpoints; node of {args.cores} cores."
+    )
+    print(
+        f"  measured here: one env {t_sim * 1000:.1f} ms per agent step; act "
+        f"{t_act * 1000:.1f} ms per step of E={largest['num']} ({args.preset} preset, "
+        f"{'cuda' if torch.cuda.is_available() else 'cpu'}); bookkeeping "
+        f"{t_book * 1000:.2f} ms and pool {t_pool * 1000:.2f} ms per env step; eval "
+        f"{t_eval * 1000:.1f} ms per step; a "
+        f"paper-size checkpoint ({ckpt_mb:.0f} MB) {t_ckpt:.2f} s"
+    )
+    print(
+        f"  serial loop (E=1, no overlap): {serial_s / 3600:.1f} h "
+        f"(simulation {frames / repeat * t_sim / 3600:.1f} h + updates "
+        f"{updates * args.t_update / 3600:.1f} h + the rest)"
+    )
+    print(
+        f"  pool E={num} with overlap: {pool_s / 3600:.2f} h "
+        f"(updates alone {updates * args.t_update / 3600:.2f} h; simulation per step "
+        f"{sim * 1000:.0f} ms vs updates per step {u * args.t_update * 1000:.0f} ms)"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="rs_lift")
+    parser.add_argument("--ms-env", default="ms_banana", help="a ManiSkill env for the pool")
+    parser.add_argument("--agent", default="focus")
+    parser.add_argument("--preset", default="small")
+    parser.add_argument("--profile", default="quick", help="the schedule (train ratio, evals)")
+    parser.add_argument("--frames", type=int, default=2000, help="frames per loop run")
+    parser.add_argument("--pool-steps", type=int, default=250, help="agent steps per env")
+    parser.add_argument("--envs", type=int, nargs="+", help="E values (default 1..cores)")
+    parser.add_argument("--cores", type=int, default=16, help="cores of the projected node")
+    parser.add_argument("--t-update", type=float, default=0.1, help="s per paper-size update")
+    args = parser.parse_args()
+    counts = args.envs or list(range(1, (os.cpu_count() or 1) + 1))
+    print(f"cores here: {os.cpu_count()}; load average {os.getloadavg()}")
+    rates = bench_pool(args.env, counts, args.pool_steps)
+    if args.ms_env:
+        bench_pool(args.ms_env, counts, args.pool_steps)
+    profile = load_run_config(args.profile)
+    allowed = []
+    for num in counts:
+        try:
+            check_rounds(
+                load_run_config(args.profile, {"envs": {"num": num, "overlap": True}}),
+                load_env_config(args.env, profile.env_overrides),
+            )
+            allowed.append(num)
+        except ConfigError as err:
+            print(f"loop E={num} skipped: {err}")
+    runs = bench_loop(args, allowed)
+    assert rates is not None, f"{args.env} could not be built"
+    project(args, runs, *rates)
+    print(f"load average at the end {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
