@@ -12,10 +12,11 @@ from __future__ import annotations
 import contextlib
 import faulthandler
 import multiprocessing as mp
+import os
 import pickle
 import signal
 import traceback
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any, NamedTuple, Protocol
 
@@ -96,6 +97,25 @@ class LocalEnvs:
     def close(self) -> None:
         for env in self._envs:
             env.close()
+
+
+_THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def _one_thread_each() -> Iterator[None]:
+    """Workers started in this block get one math-library thread each: a worker is one
+    simulator on one core, and E workers with a thread per core each would oversubscribe."""
+    saved = {name: os.environ.get(name) for name in _THREAD_VARIABLES}
+    os.environ.update(dict.fromkeys(_THREAD_VARIABLES, "1"))
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name)
+            else:
+                os.environ[name] = value
 
 
 def _views(buffers: Mapping[str, Any], spaces: Mapping[str, gym.spaces.Box], num: int) -> Batch:
@@ -193,7 +213,8 @@ class EnvPool:
                     name=f"focus-env-{name}-{index}",
                     daemon=True,
                 )
-                proc.start()
+                with _one_thread_each():
+                    proc.start()
                 child.close()
                 self._conns.append(parent)
                 self._procs.append(proc)
