@@ -17,7 +17,10 @@ process, and a projection of one paper exploration run's wall time.
 
     python benchmarks/bench_loop.py [--env rs_lift] [--ms-env ms_banana] [--agent focus]
         [--preset small] [--profile quick] [--frames 2000] [--envs 1 2] [--cores 16]
-        [--t-update 0.1]
+        [--t-update 0.1] [--repeats 1]
+
+With --repeats R every measurement is taken R times, the configurations interleaved (so a
+change in the machine's load hits all of them), and the median is shown.
 
 ManiSkill envs need assets (`focus assets download`, or MS_ASSET_DIR pointing at generated
 ones); a ManiSkill env whose assets are missing is skipped.
@@ -75,43 +78,58 @@ def random_rates(envs: EnvBatch, steps: int, rng: np.random.Generator) -> tuple[
     return env_steps * config.action_repeat / wall, cpu / env_steps
 
 
-def bench_pool(name: str, counts: list[int], steps: int) -> tuple[float, float] | None:
-    """Prints the pool-alone table of env `name`; returns one env's seconds per agent step
-    in this process and this process's CPU seconds per env step with the largest pool."""
+def median_index(values: list[float]) -> int:
+    return int(np.argsort(values)[len(values) // 2])
+
+
+def bench_pool(
+    name: str, counts: list[int], steps: int, repeats: int
+) -> tuple[float, float] | None:
+    """Prints the pool-alone table of env `name` (the median of `repeats` interleaved
+    measurements); returns one env's seconds per agent step in this process and this
+    process's CPU seconds per env step with the largest pool."""
     rng = np.random.default_rng(0)
     try:
-        local = LocalEnvs([make_env(name)])
+        batches: dict[str, EnvBatch] = {"1 in-process": LocalEnvs([make_env(name)])}
     except MissingAssetsError:
         print(f"{name}: skipped, ManiSkill assets missing (focus assets download)")
         return None
     try:
-        single, _ = random_rates(local, steps, rng)
+        for num in counts:
+            batches[f"pool E={num}"] = EnvPool(name, num)
+        measured: dict[str, list[tuple[float, float]]] = {label: [] for label in batches}
+        for _ in range(repeats):  # interleaved, so that a change of load hits every batch
+            for label, envs in batches.items():
+                measured[label].append(random_rates(envs, steps, rng))
+        memory = {
+            label: [memory_mb(pid) for pid in envs.pids]
+            for label, envs in batches.items()
+            if isinstance(envs, EnvPool)
+        }
     finally:
-        local.close()
+        for envs in batches.values():
+            envs.close()
+    rates = {}
+    for label, values in measured.items():
+        rates[label] = values[median_index([rate for rate, _ in values])]
+    single = rates["1 in-process"][0]
     print(f"\n{name}, uniform actions, no learning ({steps} agent steps per env):")
     print(
         f"{'envs':<16} {'frames/s':>9} {'speed-up':>9} {'PSS MB/worker':>14} "
         f"{'private MB':>11} {'parent CPU ms/env step':>23}"
     )
-    print(f"{'1 in-process':<16} {single:>9.1f} {1.0:>9.2f}")
-    for num in counts:
-        pool = EnvPool(name, num)
-        try:
-            rate, parent = random_rates(pool, steps, rng)
-            memory = [memory_mb(pid) for pid in pool.pids]
-        finally:
-            pool.close()
-        pss, private = (float(np.mean(column)) for column in zip(*memory, strict=True))
-        label = f"pool E={num}"
-        print(
-            f"{label:<16} {rate:>9.1f} {rate / single:>9.2f} {pss:>14.0f} {private:>11.0f} "
-            f"{parent * 1000:>23.2f}"
-        )
-    return load_env_config(name).action_repeat / single, parent
+    for label, (rate, parent) in rates.items():
+        row = f"{label:<16} {rate:>9.1f} {rate / single:>9.2f}"
+        if label in memory:
+            pss, private = (float(np.mean(c)) for c in zip(*memory[label], strict=True))
+            row += f" {pss:>14.0f} {private:>11.0f} {parent * 1000:>23.2f}"
+        print(row)
+    return load_env_config(name).action_repeat / single, rates[f"pool E={max(counts)}"][1]
 
 
 def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
-    """Prints the loop table; returns each run's summary with its mode and E."""
+    """Prints the loop table (per mode the run of median frames/s among `args.repeats`,
+    interleaved); returns those runs' summaries with their mode and E."""
     import torch
 
     from focus.runner.loop import RunSpec, run_stage
@@ -119,35 +137,43 @@ def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
     print(
         f"\nloop: explore {args.env} {args.agent}, profile {args.profile} schedule, "
         f"{args.preset} preset, {args.frames} frames per run, device "
-        f"{'cuda' if torch.cuda.is_available() else 'cpu'} ({torch.get_num_threads()} threads)"
+        f"{'cuda' if torch.cuda.is_available() else 'cpu'} ({torch.get_num_threads()} threads), "
+        f"median of {args.repeats}"
     )
+    modes = [("serial", 1, False)] + [("pool+overlap", num, True) for num in counts]
+    measured: dict[tuple, list[dict]] = {mode: [] for mode in modes}
+    for _ in range(args.repeats):
+        for mode, num, overlap in modes:
+            overrides = {
+                "explore": {"frames": args.frames},
+                "agent_preset": args.preset,
+                "envs": {"num": num, "overlap": overlap},
+            }
+            with tempfile.TemporaryDirectory() as run_dir:
+                spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.profile)
+                summary = run_stage(replace(spec, run_overrides=overrides))
+            wall = summary["wall_seconds_last_session"]
+            eval_seconds = summary["wall_seconds_by_part"].get("eval", 0.0)
+            summary.update(mode=mode, num=num, load=os.getloadavg()[0])
+            summary.update(rate=summary["frames"] / wall)
+            summary.update(training=summary["frames"] / (wall - eval_seconds))
+            measured[(mode, num, overlap)].append(summary)
     shares = " ".join(f"{p:>6}" for p in PARTS)
     print(
         f"{'mode':<18} {'frames/s':>9} {'updates/s':>10} {'speed-up':>9} "
-        f"{'w/o eval':>9} {'speed-up':>9}  % of wall: {shares}"
+        f"{'w/o eval':>9} {'speed-up':>9} {'load':>5}  % of wall: {shares}"
     )
-    modes = [("serial", 1, False)] + [("pool+overlap", num, True) for num in counts]
     runs = []
-    for mode, num, overlap in modes:
-        overrides = {
-            "explore": {"frames": args.frames},
-            "agent_preset": args.preset,
-            "envs": {"num": num, "overlap": overlap},
-        }
-        with tempfile.TemporaryDirectory() as run_dir:
-            spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.profile)
-            summary = run_stage(replace(spec, run_overrides=overrides))
-        wall = summary["wall_seconds_last_session"]
-        parts = summary["wall_seconds_by_part"]
-        training = summary["frames"] / (wall - parts.get("eval", 0.0))
-        summary.update(mode=mode, num=num, rate=summary["frames"] / wall, training=training)
-        runs.append(summary)
-        speed = summary["rate"] / runs[0]["rate"]
+    for values in measured.values():
+        run = values[median_index([v["rate"] for v in values])]
+        runs.append(run)
+        wall, parts = run["wall_seconds_last_session"], run["wall_seconds_by_part"]
         shares = " ".join(f"{100 * parts.get(p, 0.0) / wall:>6.1f}" for p in PARTS)
-        label = mode if mode == "serial" else f"{mode} E={num}"
+        label = run["mode"] if run["mode"] == "serial" else f"{run['mode']} E={run['num']}"
         print(
-            f"{label:<18} {summary['rate']:>9.1f} {summary['updates'] / wall:>10.2f} "
-            f"{speed:>9.2f} {training:>9.1f} {training / runs[0]['training']:>9.2f}  "
+            f"{label:<18} {run['rate']:>9.1f} {run['updates'] / wall:>10.2f} "
+            f"{run['rate'] / runs[0]['rate']:>9.2f} {run['training']:>9.1f} "
+            f"{run['training'] / runs[0]['training']:>9.2f} {run['load']:>5.1f}  "
             f"{'':>10} {shares}"
         )
     return runs
@@ -255,12 +281,13 @@ def main() -> None:
     parser.add_argument("--envs", type=int, nargs="+", help="E values (default 1..cores)")
     parser.add_argument("--cores", type=int, default=16, help="cores of the projected node")
     parser.add_argument("--t-update", type=float, default=0.1, help="s per paper-size update")
+    parser.add_argument("--repeats", type=int, default=1, help="interleaved repeats (median)")
     args = parser.parse_args()
     counts = args.envs or list(range(1, (os.cpu_count() or 1) + 1))
     print(f"cores here: {os.cpu_count()}; load average {os.getloadavg()}")
-    rates = bench_pool(args.env, counts, args.pool_steps)
+    rates = bench_pool(args.env, counts, args.pool_steps, args.repeats)
     if args.ms_env:
-        bench_pool(args.ms_env, counts, args.pool_steps)
+        bench_pool(args.ms_env, counts, args.pool_steps, args.repeats)
     profile = load_run_config(args.profile)
     allowed = []
     for num in counts:

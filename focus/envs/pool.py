@@ -10,11 +10,14 @@ key with row i for env i; `reset(seeds)` and `send(actions)` address envs 0..n-1
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import faulthandler
 import multiprocessing as mp
 import os
 import pickle
 import signal
+import sys
+import time
 import traceback
 from collections.abc import Iterator, Mapping, Sequence
 from multiprocessing.connection import Connection, wait
@@ -30,6 +33,8 @@ from focus.errors import EnvWorkerError, FocusError
 
 Batch = dict[str, np.ndarray]
 REPLY_TIMEOUT = 600.0  # seconds a worker may take to build its env or answer a command
+_PR_SET_PDEATHSIG = 1  # prctl(2)
+_CLOSE_TIMEOUT = 10.0  # seconds the workers get to close their envs before they are killed
 
 
 class Stepped(NamedTuple):
@@ -136,6 +141,7 @@ def _serve(
     """Worker `index` of `num`: builds env `name`, then answers reset/step/close commands
     until closed or until the parent goes away (its end of the pipe closes)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the parent closes us
+    _die_with_parent()
     faulthandler.enable()  # a simulator crash prints the Python stack to the run's stderr
     env = None
     try:
@@ -162,6 +168,17 @@ def _serve(
     finally:
         if env is not None:
             env.close()
+
+
+def _die_with_parent() -> None:
+    """On Linux, the kernel kills this worker when the thread that started it ends, even in
+    the middle of a simulator call that never returns (elsewhere the closed pipe does it)."""
+    if not sys.platform.startswith("linux"):
+        return
+    ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    parent = mp.parent_process()
+    if parent is not None and os.getppid() != parent.pid:
+        os._exit(1)  # the parent was gone before the request took effect
 
 
 def _report(conn: Connection, err: BaseException) -> None:
@@ -307,8 +324,10 @@ class EnvPool:
             if proc.is_alive():
                 with contextlib.suppress(OSError):
                     conn.send(("close", None))
+        deadline = time.monotonic() + _CLOSE_TIMEOUT
         for proc in self._procs:
-            proc.join(timeout=10.0)
+            proc.join(timeout=max(deadline - time.monotonic(), 0.0))
+        for proc in self._procs:
             if proc.is_alive():
                 proc.kill()
                 proc.join()
