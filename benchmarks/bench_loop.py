@@ -10,10 +10,11 @@ process, and a projection of one paper exploration run's wall time.
    updates/s over the run (start-up excluded), the same frames/s without the evaluations'
    time, the shares of its wall time, and the speed-ups over the serial loop.
 3. A PROJECTION, not a measurement: one exploration run of the paper profile on a node of
-   --cores cores, from the rates measured above (one env's step time, the act and
-   per-step bookkeeping times of the largest E, eval time per step, the time to save a
-   paper-size checkpoint) and --t-update seconds per paper-size update: with overlap a step
-   of E envs costs act + max(simulation, its updates) + bookkeeping; serially, their sum.
+   --cores cores, for each env measured in 1, from the rates measured above (the env's step
+   time, the pool's CPU per env step, the act and bookkeeping times of the largest E, an
+   eval step's time besides simulation, the time to save a paper-size checkpoint) and
+   --t-update seconds per paper-size update: with overlap a step of E envs costs act +
+   max(simulation, its updates) + bookkeeping; serially, their sum.
 
     python benchmarks/bench_loop.py [--env rs_lift] [--ms-env ms_banana] [--agent focus]
         [--preset small] [--profile quick] [--frames 2000] [--envs 1 2] [--cores 16]
@@ -202,8 +203,9 @@ def paper_checkpoint_seconds(name: str, agent: str) -> tuple[float, float]:
         return time.perf_counter() - start, size
 
 
-def project(args: argparse.Namespace, runs: list[dict], t_sim: float, t_pool: float) -> None:
-    """Prints the projection of one paper exploration run (serial and pool + overlap)."""
+def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) -> None:
+    """Prints the projection of one paper exploration run (serial and pool + overlap) for
+    each env in `envs` (name -> its one-env step time and the pool's CPU per env step)."""
     import torch
 
     paper = load_run_config("paper")
@@ -226,47 +228,49 @@ def project(args: argparse.Namespace, runs: list[dict], t_sim: float, t_pool: fl
 
     t_act, t_book = per_step(largest)
     t_act_1, t_book_1 = per_step(serial)
-    # An evaluation step of the serial run: one env and the policy's mean action.
+    # An evaluation step of the serial run, less the simulation: acting and bookkeeping.
     eval_episodes = serial["evaluations"] * load_run_config(args.profile).eval_episodes
     t_eval = serial["wall_seconds_by_part"]["eval"] / (eval_episodes * steps_per_episode)
-    sim = t_sim * max(1.0, num / max(args.cores - 1, 1))  # one core for the learner
+    t_eval_rest = max(t_eval - envs[args.env][0], 0.0)
     u = num * repeat / paper.train_every
-    eval_steps = evals * math.ceil(paper.eval_episodes / num) * steps_per_episode
-    pool_s = (
-        frames / (num * repeat) * (t_act + max(sim, u * args.t_update) + num * (t_book + t_pool))
-        + eval_steps * t_eval
-        + checkpoints * t_ckpt
-    )
-    serial_s = (
-        frames / repeat * (t_act_1 + t_sim + t_book_1)
-        + updates * args.t_update
-        + evals * paper.eval_episodes * steps_per_episode * t_eval
-        + checkpoints * t_ckpt
+    print(
+        f"\nPROJECTION (not a measurement): one paper exploration run of {args.agent}: "
+        f"{frames} frames, {updates} updates at t_update = {args.t_update} s (given), "
+        f"{evals} evaluations of {paper.eval_episodes} episodes, {checkpoints} checkpoints; "
+        f"a node of {args.cores} cores, E = {num} (paper profile)."
     )
     print(
-        f"\nPROJECTION (not a measurement): one paper exploration run of {args.agent} on "
-        f"{args.env}: {frames} frames, {updates} updates at t_update = {args.t_update} s "
-        f"(given), {evals} evaluations of {paper.eval_episodes} episodes, {checkpoints} "
-        f"checkpoints; node of {args.cores} cores."
+        f"  measured here: act {t_act * 1000:.1f} ms per step of E={largest['num']} "
+        f"({args.preset} preset, {'cuda' if torch.cuda.is_available() else 'cpu'}), "
+        f"{t_act_1 * 1000:.1f} ms serially; bookkeeping {t_book * 1000:.2f} ms per env step; "
+        f"an eval step {t_eval * 1000:.1f} ms on {args.env} ({t_eval_rest * 1000:.1f} ms "
+        f"besides simulation); a paper-size checkpoint ({ckpt_mb:.0f} MB) {t_ckpt:.2f} s"
     )
-    print(
-        f"  measured here: one env {t_sim * 1000:.1f} ms per agent step; act "
-        f"{t_act * 1000:.1f} ms per step of E={largest['num']} ({args.preset} preset, "
-        f"{'cuda' if torch.cuda.is_available() else 'cpu'}); bookkeeping "
-        f"{t_book * 1000:.2f} ms and pool {t_pool * 1000:.2f} ms per env step; eval "
-        f"{t_eval * 1000:.1f} ms per step; a "
-        f"paper-size checkpoint ({ckpt_mb:.0f} MB) {t_ckpt:.2f} s"
-    )
-    print(
-        f"  serial loop (E=1, no overlap): {serial_s / 3600:.1f} h "
-        f"(simulation {frames / repeat * t_sim / 3600:.1f} h + updates "
-        f"{updates * args.t_update / 3600:.1f} h + the rest)"
-    )
-    print(
-        f"  pool E={num} with overlap: {pool_s / 3600:.2f} h "
-        f"(updates alone {updates * args.t_update / 3600:.2f} h; simulation per step "
-        f"{sim * 1000:.0f} ms vs updates per step {u * args.t_update * 1000:.0f} ms)"
-    )
+    for name, (t_sim, t_pool) in envs.items():
+        sim = t_sim * max(1.0, num / max(args.cores - 1, 1))  # one core for the learner
+        eval_step = t_sim + t_eval_rest
+        step = t_act + max(sim, u * args.t_update) + num * (t_book + t_pool)
+        pool_s = (
+            frames / (num * repeat) * step
+            + evals * math.ceil(paper.eval_episodes / num) * steps_per_episode * eval_step
+            + checkpoints * t_ckpt
+        )
+        serial_s = (
+            frames / repeat * (t_act_1 + t_sim + t_book_1)
+            + updates * args.t_update
+            + evals * paper.eval_episodes * steps_per_episode * eval_step
+            + checkpoints * t_ckpt
+        )
+        print(
+            f"  {name}: one env {t_sim * 1000:.1f} ms per agent step, the pool "
+            f"{t_pool * 1000:.2f} ms of this process's CPU per env step.\n"
+            f"    serial loop (E=1, no overlap): {serial_s / 3600:.1f} h (simulation "
+            f"{frames / repeat * t_sim / 3600:.1f} h + updates "
+            f"{updates * args.t_update / 3600:.1f} h + the rest)\n"
+            f"    pool E={num} with overlap: {pool_s / 3600:.2f} h (updates alone "
+            f"{updates * args.t_update / 3600:.2f} h; per step simulation {sim * 1000:.0f} ms "
+            f"vs updates {u * args.t_update * 1000:.0f} ms)"
+        )
 
 
 def main() -> None:
@@ -285,9 +289,10 @@ def main() -> None:
     args = parser.parse_args()
     counts = args.envs or list(range(1, (os.cpu_count() or 1) + 1))
     print(f"cores here: {os.cpu_count()}; load average {os.getloadavg()}")
-    rates = bench_pool(args.env, counts, args.pool_steps, args.repeats)
-    if args.ms_env:
-        bench_pool(args.ms_env, counts, args.pool_steps, args.repeats)
+    envs = {}
+    for name in (args.env, args.ms_env):
+        if name and (rates := bench_pool(name, counts, args.pool_steps, args.repeats)):
+            envs[name] = rates
     profile = load_run_config(args.profile)
     allowed = []
     for num in counts:
@@ -300,8 +305,7 @@ def main() -> None:
         except ConfigError as err:
             print(f"loop E={num} skipped: {err}")
     runs = bench_loop(args, allowed)
-    assert rates is not None, f"{args.env} could not be built"
-    project(args, runs, *rates)
+    project(args, runs, envs)
     print(f"load average at the end {os.getloadavg()}")
 
 
