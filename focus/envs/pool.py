@@ -104,15 +104,19 @@ class LocalEnvs:
             env.close()
 
 
-_THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+# A worker is one simulator on one core: its math libraries get one thread, and Mesa's CPU
+# rasterisers (llvmpipe, lavapipe) none of their own (0: draw in the calling thread; the same
+# images, and for ManiSkill on lavapipe 40% faster than its default threads at 64x64).
+_ONE_THREAD = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+_ONE_THREAD["LP_NUM_THREADS"] = "0"
 
 
 @contextlib.contextmanager
 def _one_thread_each() -> Iterator[None]:
-    """Workers started in this block get one math-library thread each: a worker is one
-    simulator on one core, and E workers with a thread per core each would oversubscribe."""
-    saved = {name: os.environ.get(name) for name in _THREAD_VARIABLES}
-    os.environ.update(dict.fromkeys(_THREAD_VARIABLES, "1"))
+    """Workers started in this block run single-threaded (`_ONE_THREAD`): E workers with a
+    thread per core each would oversubscribe the node."""
+    saved = {name: os.environ.get(name) for name in _ONE_THREAD}
+    os.environ.update(_ONE_THREAD)
     try:
         yield
     finally:
