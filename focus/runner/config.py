@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 from focus.agents.config import PRESETS
 from focus.config import (
@@ -17,8 +17,11 @@ from focus.config import (
     merge,
     read_yaml,
 )
-from focus.envs.config import EnvConfig
 from focus.errors import ConfigError
+
+if TYPE_CHECKING:  # importing focus.envs would import the simulators' gymnasium: the
+    # orchestrator's environment (Snakemake imports this module) has none
+    from focus.envs.config import EnvConfig
 
 RUNS_DIR = CONFIG_DIR / "runs"
 PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe trains
