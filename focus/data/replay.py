@@ -12,6 +12,7 @@ does not grow with the buffer.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
@@ -194,8 +195,11 @@ class Replay:
         files = {}
         for key, rows in episode.items():
             path = tmp / f"{key}.npy"
-            np.save(path, np.stack(rows))
-            files[key] = {"bytes": path.stat().st_size, "crc32": _crc32(path)}
+            buffer = io.BytesIO()
+            np.save(buffer, np.stack(rows))
+            data = buffer.getvalue()  # checksummed as written: the file is not read back
+            path.write_bytes(data)
+            files[key] = {"bytes": len(data), "crc32": zlib.crc32(data)}
         meta = {"length": len(episode["reward"]), "files": files}
         (tmp / "meta.json").write_text(json.dumps(meta))
         os.replace(tmp, self.directory / name)
