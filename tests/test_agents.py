@@ -89,7 +89,7 @@ def test_reward_gradient_routing(name, reaches_encoder):
     out.metrics["reward_loss"].backward()
     head = [p.grad for p in agent.wm.reward_head.parameters()]
     assert all(g is not None and g.abs().sum() > 0 for g in head)
-    for module in (agent.wm.cnn, agent.wm.rssm):
+    for module in (agent.wm.encoder.cnn, agent.wm.rssm):
         grads = [p.grad for p in module.parameters()]
         got = any(g is not None and g.abs().sum() > 0 for g in grads)
         assert got == reaches_encoder

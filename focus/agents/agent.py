@@ -7,20 +7,17 @@ from __future__ import annotations
 
 import contextlib
 import copy
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
 
+from focus.agents.acting import ActingNets, Mode, PolicyState
 from focus.agents.actor_critic import ActorCritic, frozen
 from focus.agents.config import AgentConfig
 from focus.agents.exploration import EXPLORATIONS, Exploration
 from focus.agents.optim import make_optimizer, optimize
-from focus.agents.world_model import OBS_KEYS, WorldModel, WorldModelOutput
-from focus.nets.rssm import State
-
-Mode = Literal["explore", "task", "eval"]
-PolicyState = tuple[State, torch.Tensor] | None
+from focus.agents.world_model import WorldModel, WorldModelOutput
 
 
 def resolve_device(name: str) -> torch.device:
@@ -54,6 +51,7 @@ class Agent:
             self.exploration = EXPLORATIONS[cfg.exploration.kind](self.wm, self.action_dim, cfg)
         if cfg.compile:
             self.wm.compile()
+        self.nets = ActingNets(self.wm, self.task, self.expl, self.action_dim, self.amp_dtype)
         self.updates = 0
 
     def autocast(self) -> contextlib.AbstractContextManager:
@@ -96,34 +94,11 @@ class Agent:
         self.updates += 1
         return {k: float(v.detach()) for k, v in metrics.items()}
 
-    @torch.no_grad()
     def policy(
         self, obs: dict[str, Any], state: PolicyState, mode: Mode
     ) -> tuple[np.ndarray, PolicyState]:
-        """Action for one observation (or a batch of them). `state` None starts an episode.
-        explore: the exploration actor (the task actor for Dreamer), sampled; task: the task
-        actor, sampled; eval: the task actor's mean."""
-        data = self._tensors({k: obs[k] for k in OBS_KEYS})
-        single = data["rgb"].ndim == 3
-        if single:
-            data = {k: v[None] for k, v in data.items()}
-        batch = data["rgb"].shape[0]
-        if state is None:
-            latent = self.wm.rssm.initial(batch, self.device)
-            prev_action = torch.zeros(batch, self.action_dim, device=self.device)
-            is_first = torch.ones(batch, device=self.device)
-        else:
-            latent, prev_action = state
-            is_first = torch.zeros(batch, device=self.device)
-        with self.autocast():
-            embed = self.wm.encode(self.wm.image(data["rgb"], data["depth"]), data["proprio"])
-            latent, _ = self.wm.rssm.obs_step(latent, prev_action, embed, is_first)
-            actor = self.expl if mode == "explore" and self.expl is not None else self.task
-            dist = actor.policy(latent.feature())
-            action = dist.mode() if mode == "eval" else dist.rsample()
-        action = action.float().clamp(-1.0, 1.0)
-        out = action[0] if single else action
-        return out.cpu().numpy(), (latent, action)
+        """`ActingNets.policy` with this agent's own networks."""
+        return self.nets.policy(obs, state, mode)
 
     def state_dict(self) -> dict[str, Any]:
         state = {

@@ -36,27 +36,15 @@ def kl_loss(post: State, prior: State, rep: float, dyn: float, free: float) -> t
     return rep * torch.maximum(rep_kl, free_t) + dyn * torch.maximum(dyn_kl, free_t)
 
 
-class WorldModel(nn.Module):
-    def __init__(
-        self, image_size: int, proprio_dim: int, objects: int, action_dim: int, cfg: AgentConfig
-    ) -> None:
+class Encoder(nn.Module):
+    """An observation's embedding: a CNN of the RGB-D image and an MLP of the proprio."""
+
+    def __init__(self, image_size: int, proprio_dim: int, cfg: AgentConfig) -> None:
         super().__init__()
-        self.cfg = cfg
         enc = cfg.encoder
         self.cnn = ConvEncoder(4, enc.cnn_depth, enc.cnn_kernels, image_size)
         self.mlp = MLP(proprio_dim, None, enc.mlp.layers, enc.mlp.units)
-        self.embed_dim = self.cnn.out_dim + self.mlp.out_dim
-        r = cfg.rssm
-        self.rssm = RSSM(self.embed_dim, action_dim, r.deter, r.hidden, r.stoch, r.classes)
-        feature = self.rssm.feature_dim
-        heads = cfg.heads
-        self.proprio_head = MLP(feature, proprio_dim, heads.layers, heads.units)
-        self.reward_head = MLP(feature, 1, heads.layers, heads.units).zero_output()
-        self.decoder: Decoder = (
-            ObjectModel(feature, objects + 1, cfg)
-            if cfg.world_model == "focus"
-            else ImageDecoder(feature, cfg)
-        )
+        self.out_dim = self.cnn.out_dim + self.mlp.out_dim
         lo, hi = enc.depth_range
         self.register_buffer("depth_lo", torch.tensor(lo), persistent=False)
         self.register_buffer("depth_hi", torch.tensor(hi), persistent=False)
@@ -69,8 +57,32 @@ class WorldModel(nn.Module):
         depth = (depth - self.depth_lo) / (self.depth_hi - self.depth_lo) - 0.5
         return torch.cat([rgb, depth], -1).movedim(-1, -3)
 
-    def encode(self, image: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
+    def forward(self, image: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
         return torch.cat([self.cnn(image), self.mlp(proprio.float())], -1)
+
+
+class WorldModel(nn.Module):
+    def __init__(
+        self, image_size: int, proprio_dim: int, objects: int, action_dim: int, cfg: AgentConfig
+    ) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.encoder = Encoder(image_size, proprio_dim, cfg)
+        self.embed_dim = self.encoder.out_dim
+        r = cfg.rssm
+        self.rssm = RSSM(self.embed_dim, action_dim, r.deter, r.hidden, r.stoch, r.classes)
+        feature = self.rssm.feature_dim
+        heads = cfg.heads
+        self.proprio_head = MLP(feature, proprio_dim, heads.layers, heads.units)
+        self.reward_head = MLP(feature, 1, heads.layers, heads.units).zero_output()
+        self.decoder: Decoder = (
+            ObjectModel(feature, objects + 1, cfg)
+            if cfg.world_model == "focus"
+            else ImageDecoder(feature, cfg)
+        )
+
+    def image(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
+        return self.encoder.image(rgb, depth)
 
     def reward(self, feature: torch.Tensor) -> torch.Tensor:
         return self.reward_head(feature).squeeze(-1)
@@ -83,7 +95,7 @@ class WorldModel(nn.Module):
     def _observe(
         self, image: torch.Tensor, batch: dict[str, torch.Tensor]
     ) -> tuple[State, State, torch.Tensor]:
-        embed = self.encode(image, batch["proprio"])
+        embed = self.encoder(image, batch["proprio"])
         start = self.rssm.initial(embed.shape[0], embed.device)
         post, prior = self.rssm.observe(embed, batch["action"], batch["is_first"], start)
         return post, prior, embed
@@ -110,7 +122,7 @@ class WorldModel(nn.Module):
     def compile(self) -> None:
         """Compiles (torch.compile) the convolutional encoder and decoder, where an update
         spends most of its compute."""
-        self.cnn.compile()
+        self.encoder.cnn.compile()
         self.decoder.net.compile()
 
     def loss(self, batch: dict[str, torch.Tensor]) -> WorldModelOutput:

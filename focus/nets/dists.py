@@ -15,8 +15,11 @@ class OneHotST:
         self.logits = logits
         self.probs = F.softmax(logits, dim=-1)
 
-    def sample(self) -> torch.Tensor:
-        index = td.Categorical(logits=self.logits.float()).sample()
+    def sample(self, generator: torch.Generator | None = None) -> torch.Tensor:
+        """A one-hot sample; `generator` None draws from torch's global generator."""
+        probs = td.Categorical(logits=self.logits.float()).probs
+        flat = probs.reshape(-1, probs.shape[-1])
+        index = torch.multinomial(flat, 1, True, generator=generator).reshape(probs.shape[:-1])
         hard = F.one_hot(index, self.logits.shape[-1]).to(self.probs.dtype)
         return hard + self.probs - self.probs.detach()
 
@@ -47,8 +50,10 @@ class TruncNormalActor:
         std = (max_std - min_std) * torch.sigmoid(std + 2.0) + min_std
         return cls(mean, std)
 
-    def rsample(self) -> torch.Tensor:
-        x = self.normal.rsample()
+    def rsample(self, generator: torch.Generator | None = None) -> torch.Tensor:
+        """A reparameterised sample; `generator` None draws from torch's global generator."""
+        loc, scale = self.normal.loc, self.normal.scale
+        x = loc + torch.empty_like(loc).normal_(generator=generator) * scale
         clipped = x.clamp(-self._CLIP, self._CLIP)
         return x + (clipped - x).detach()
 

@@ -77,12 +77,18 @@ class RSSM(nn.Module):
     def _logits(self, head: nn.Module, x: torch.Tensor) -> torch.Tensor:
         return head(x).reshape(*x.shape[:-1], self.stoch_size, self.classes)
 
-    def img_step(self, prev: State, action: torch.Tensor, sample: bool = True) -> State:
+    def img_step(
+        self,
+        prev: State,
+        action: torch.Tensor,
+        sample: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> State:
         x = self.img_in(torch.cat([prev.stoch.flatten(-2), action], -1))
         deter = self.gru(x, prev.deter)
         logits = self._logits(self.prior_head, deter)
         dist = OneHotST(logits)
-        return State(deter, dist.sample() if sample else dist.mode(), logits)
+        return State(deter, dist.sample(generator) if sample else dist.mode(), logits)
 
     def obs_step(
         self,
@@ -91,14 +97,16 @@ class RSSM(nn.Module):
         embed: torch.Tensor,
         is_first: torch.Tensor,
         sample: bool = True,
+        generator: torch.Generator | None = None,
     ) -> tuple[State, State]:
-        """Posterior and prior for one step; `is_first` resets the state and action to zero."""
+        """Posterior and prior for one step; `is_first` resets the state and action to zero.
+        `generator` draws the samples (None: torch's global generator)."""
         keep = (1.0 - is_first.float())[:, None]
         prev = State(prev.deter * keep, prev.stoch * keep[..., None], prev.logits)
-        prior = self.img_step(prev, action * keep, sample)
+        prior = self.img_step(prev, action * keep, sample, generator)
         logits = self._logits(self.post_head, torch.cat([prior.deter, embed], -1))
         dist = OneHotST(logits)
-        post = State(prior.deter, dist.sample() if sample else dist.mode(), logits)
+        post = State(prior.deter, dist.sample(generator) if sample else dist.mode(), logits)
         return post, prior
 
     def observe(

@@ -7,6 +7,7 @@ to `previous`.
 
 from __future__ import annotations
 
+import copy
 import os
 import shutil
 from pathlib import Path
@@ -31,6 +32,18 @@ def save(directory: Path, state: dict[str, Any], milestone: int | None = None) -
     if milestone is not None:
         keep_milestone(last, milestone)
     return last
+
+
+def detached(state: Any) -> Any:
+    """A copy of `state` on the CPU that shares no tensor with it: what a writer thread
+    saves while training goes on."""
+    if isinstance(state, torch.Tensor):
+        return state.detach().to("cpu", copy=True)
+    if isinstance(state, dict):
+        return {key: detached(value) for key, value in state.items()}
+    if isinstance(state, list | tuple):
+        return type(state)(detached(value) for value in state)
+    return copy.deepcopy(state)
 
 
 def milestone_path(directory: Path, frames: int) -> Path:

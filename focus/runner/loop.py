@@ -149,29 +149,39 @@ class Run:
                 return run_dir.summary()
             text = yaml.safe_dump(self.resolved_config(), sort_keys=False)
             atomic_write(self.dir / "config.yaml", text)
-            envs = self._open_envs()
+            opened: list[EnvBatch] = []
             try:
-                summary = self._run(envs)
+                envs = self._open_envs(self.cfg.envs.num, opened)
+                eval_envs = envs
+                if self.cfg.envs.overlap and self.learns:
+                    eval_num = min(self.cfg.envs.num, self.cfg.eval_episodes)
+                    eval_envs = self._open_envs(eval_num, opened)
+                summary = self._run(envs, eval_envs)
             except EnvWorkerError as err:
                 raise EnvWorkerError(
                     f"{err}\nthe run stopped; rerunning the same command resumes it from "
                     f"{self.dir / 'checkpoints' / checkpoint.LAST}"
                 ) from err
             finally:
-                envs.close()
+                for batch in opened:
+                    batch.close()
             run_dir.write_summary(summary)
             return summary
 
-    def _open_envs(self) -> EnvBatch:
-        """The run's envs: one in this process for `num: 1` without overlap (the serial
-        loop), else a pool of worker processes."""
-        spec, envs = self.spec, self.cfg.envs
-        if envs.num == 1 and not envs.overlap:
-            return LocalEnvs([make_env(spec.env, **self.cfg.env_overrides)])
-        return EnvPool(spec.env, envs.num, self.cfg.env_overrides)
+    def _open_envs(self, num: int, opened: list[EnvBatch]) -> EnvBatch:
+        """`num` envs (added to `opened`): one in this process for the serial loop (`num:
+        1` without overlap), else a pool of worker processes. With overlap, evaluations
+        have a pool of their own, of up to `eval_episodes` workers."""
+        spec = self.spec
+        if num == 1 and not self.cfg.envs.overlap:
+            envs: EnvBatch = LocalEnvs([make_env(spec.env, **self.cfg.env_overrides)])
+        else:
+            envs = EnvPool(spec.env, num, self.cfg.env_overrides)
+        opened.append(envs)
+        return envs
 
-    def _run(self, envs: EnvBatch) -> dict[str, Any]:
-        session = self._open_session(envs)
+    def _run(self, envs: EnvBatch, eval_envs: EnvBatch) -> dict[str, Any]:
+        session = self._open_session(envs, eval_envs)
         began = time.monotonic()
         try:
             train(session, self.cfg)
@@ -181,7 +191,7 @@ class Run:
                 session.replay.close()
         return self._summary(session, time.monotonic() - began)
 
-    def _open_session(self, envs: EnvBatch) -> Session:
+    def _open_session(self, envs: EnvBatch, eval_envs: EnvBatch) -> Session:
         """The envs' agent, replay and logs, restored from the newest checkpoint if any."""
         spec = self.spec
         torch.manual_seed(spec.seed)
@@ -210,8 +220,9 @@ class Run:
             random_phase=spec.stage != "adapt",
             budget=self.budget,
             checkpoints=self.dir / "checkpoints",
-            overlap=self.cfg.envs.overlap,
             clocks=Clocks.of(self.cfg),
+            eval_envs=eval_envs,
+            overlap=self.cfg.envs.overlap,
         )
         self._restore()
         return self.s
@@ -267,6 +278,7 @@ class Run:
             "sparse_found_episodes": found,
             "wall_seconds_last_session": wall,
             "wall_seconds_by_part": session.timings.seconds,
+            "background_seconds": session.background_seconds(),
             "code": provenance.code(),
         }
 

@@ -7,8 +7,15 @@ so a round ends with every env at an episode boundary, and evaluations and check
 happen there (the run config checks that rounds divide their periods, so they land on
 them exactly). Frames are counted per agent step over all envs: the seed phase acts
 uniformly while fewer than `seed_frames` were collected, and one update is due per
-`train_every` frames after it. With `overlap` the updates due run while the envs step the
-actions just sent, so the policy is never more than one step behind the data.
+`train_every` frames after it.
+
+With `overlap`, three jobs run on threads of their own (`focus.runner.background`): the
+learner's update, while the envs step and the loop acts with a copy of the policy networks
+that takes the agent's weights as each update is handed over (the policy is one update
+behind the agent, never more); the evaluation, on envs of its own with a copy of the
+networks taken at its frame, while training goes on; and the checkpoint write, of a copy of
+the state. Every sample these draw comes from a generator of their own, seeded from the
+run's, so a run is reproducible. Without it each job runs at once, in order.
 """
 
 from __future__ import annotations
@@ -22,7 +29,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from focus.agents.agent import Agent, Mode, PolicyState
+from focus.agents.acting import ActingNets, Mode, PolicyState
+from focus.agents.agent import Agent
 from focus.agents.control import RandomControl, uniform_actions
 from focus.agents.world_model import BATCH_KEYS, OBS_KEYS
 from focus.data import Replay
@@ -30,6 +38,7 @@ from focus.envs.driver import Step, run_episodes
 from focus.envs.pool import Batch, EnvBatch
 from focus.errors import TrainingDivergedError
 from focus.runner import checkpoint
+from focus.runner.background import Background
 from focus.runner.clock import Every
 from focus.runner.config import RunConfig
 from focus.runner.logging import CsvLog, Progress, Scalars
@@ -77,31 +86,72 @@ class Session:
     random_phase: bool  # explore and dense start with `seed_frames` of random actions
     budget: int  # frames
     checkpoints: Path
-    overlap: bool
     clocks: Clocks
+    eval_envs: EnvBatch  # the training envs, or (overlap) envs of the evaluations' own
+    overlap: bool  # the learner, evaluations and checkpoint writes run on threads
     counters: Counters = field(default_factory=Counters)
     train_sums: dict[str, float] = field(default_factory=dict)
     train_count: int = 0
     timings: Timings = field(default_factory=Timings)
+    # An evaluation started and not yet logged: its frame, episode seeds and torch seed.
+    pending_eval: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        threaded = self.overlap and isinstance(self.agent, Agent)
+        self.learner = Background("learner", threaded)
+        self.evaluator = Background("evaluator", threaded)
+        self.writer = Background("checkpoint-writer", self.overlap)
+        # The networks the loop acts with, and those evaluations act with: the agent's own,
+        # or copies while a thread updates the agent's; None for the random control.
+        self.acting: ActingNets | None = None
+        self.eval_nets: ActingNets | None = None
+        self.acting_rng: torch.Generator | None = None
+        if isinstance(self.agent, Agent):
+            nets = self.agent.nets
+            self.acting = nets.copy() if threaded else nets
+            self.eval_nets = nets.copy() if threaded else nets
+            if threaded:
+                seed = int(self.rng.integers(2**31 - 1))
+                self.acting_rng = torch.Generator(nets.device).manual_seed(seed)
 
     def state_dict(self) -> dict[str, Any]:
-        return {
+        assert not self.learner.pending, "an update in flight: collect it first"
+        state = {
             "agent": self.agent.state_dict(),
             "counters": vars(self.counters).copy(),
             "clocks": {name: clock.passed for name, clock in vars(self.clocks).items()},
             "numpy_rng": self.rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),
             "replay_last_id": None if self.replay is None else self.replay.last_id,
+            "pending_eval": self.pending_eval,
         }
+        if self.acting_rng is not None:
+            state["acting_rng"] = self.acting_rng.get_state()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restores the agent, counters, clocks and random generators (not the files)."""
+        """Restores the agent, counters, clocks, random generators and an evaluation to
+        finish (not the files)."""
         self.agent.load_state_dict(state["agent"])
         self.counters = Counters(**state["counters"])
         for name, passed in state["clocks"].items():
             getattr(self.clocks, name).passed = passed
         self.rng.bit_generator.state = state["numpy_rng"]
         torch.set_rng_state(state["torch_rng"])
+        if self.acting_rng is not None:
+            self.acting_rng.set_state(state["acting_rng"])
+        if isinstance(self.agent, Agent) and self.acting is not self.agent.nets:
+            self.acting.copy_from(self.agent.nets)
+        self.pending_eval = state.get("pending_eval")
+
+    def background_seconds(self) -> dict[str, float]:
+        """Seconds each background job was busy (on its thread, or inline)."""
+        jobs = (self.learner, self.evaluator, self.writer)
+        return {job.name: job.seconds for job in jobs}
+
+    def close(self) -> None:
+        for job in (self.learner, self.evaluator, self.writer):
+            job.close()
 
 
 def train(s: Session, cfg: RunConfig) -> None:
@@ -111,20 +161,30 @@ def train(s: Session, cfg: RunConfig) -> None:
     episode_frames = config.episode_steps * config.action_repeat
     progress = Progress(s.label, s.budget, c.frames)
     try:
+        if s.pending_eval is not None:  # started before the checkpoint this run resumed
+            _launch_eval(s)
         while c.frames < s.budget:
             n = min(s.envs.num, math.ceil((s.budget - c.frames) / episode_frames))
             rows = _round(s, cfg, n)
+            with s.timings("update"):
+                _collect(s, cfg)  # the round's last update, before evaluating and saving
             with s.timings("logging"):
                 for row in rows:
                     s.logs["episodes"].write(row)
                     s.scalars.write("episode", row, row["frame"])
+            if s.evaluator.done():
+                _finish_eval(s)
             if s.clocks.eval(c.frames) or c.frames >= s.budget:
-                _evaluate(s, cfg)
+                _start_eval(s, cfg)
             _maybe_checkpoint(s, cfg)
             with s.timings("logging"):
                 progress.update(c.frames, rows[-1]["return"])
+        _finish_eval(s)
+        with s.timings("checkpoint"):
+            s.writer.result()
     finally:
         progress.close()
+        s.close()
 
 
 def _reward(s: Session, step: Step) -> float:
@@ -158,7 +218,10 @@ def _round(s: Session, cfg: RunConfig, n: int) -> list[dict[str, Any]]:
         with s.timings("act"):
             if s.random_phase and c.frames < cfg.seed_frames:
                 return uniform_actions(s.envs.action_space, s.rng, n)
-            actions, state = s.agent.policy(obs, state, s.mode)
+            if s.acting is None:
+                actions, state = s.agent.policy(obs, state, s.mode)
+            else:
+                actions, state = s.acting.policy(obs, state, s.mode, s.acting_rng)
             return actions
 
     def on_step(step: Step) -> None:
@@ -191,104 +254,168 @@ def _round(s: Session, cfg: RunConfig, n: int) -> list[dict[str, Any]]:
 
 
 def _train_due(s: Session, cfg: RunConfig) -> None:
-    """Runs the updates that the frames counted since the last ones call for."""
+    """Hands the updates that the frames counted since the last ones call for to the
+    learner, one after the other."""
     if s.replay is None:
         return
-    c = s.counters
-    for _ in range(s.clocks.train(c.trained_frames)):
-        values = _update(s)
-        if values is None:
-            return
-        c.updates += 1
-        for key, value in values.items():
-            s.train_sums[key] = s.train_sums.get(key, 0.0) + value
-        s.train_count += 1
-        if s.train_count >= cfg.log_every:
-            with s.timings("logging"):
-                row = {"frame": c.frames, "updates": c.updates}
-                row.update({k: v / s.train_count for k, v in s.train_sums.items()})
-                s.logs["train"].write(row)
-                s.scalars.write("train", row, c.frames)
-            c.train_rows += 1
-            s.train_sums, s.train_count = {}, 0
+    for _ in range(s.clocks.train(s.counters.trained_frames)):
+        with s.timings("update"):
+            batch = _sample(s)
+            if batch is None:
+                return
+            _collect(s, cfg)
+            s.learner.start(_learn, s, batch)
 
 
-def _update(s: Session) -> dict[str, float] | None:
-    """One update, or None while no stored episode is long enough to sample from."""
+def _sample(s: Session) -> dict[str, np.ndarray] | None:
+    """A training batch, or None while no stored episode is long enough to sample from."""
     assert s.replay is not None and isinstance(s.agent, Agent)
-    with s.timings("update"):
-        agent_cfg = s.agent.cfg
-        try:
-            batch = s.replay.sample(agent_cfg.batch_size, agent_cfg.batch_length, s.rng)
-        except ValueError:
-            return None
-        if s.task is not None:
-            batch["reward"] = batch[reward_key(s.task)]
-        batch = {k: batch[k] for k in BATCH_KEYS}
-        bad = [k for k, v in batch.items() if v.dtype.kind == "f" and not np.isfinite(v).all()]
-        if bad:
-            raise TrainingDivergedError(
-                f"non-finite {', '.join(bad)} in a batch sampled from {s.replay.directory} "
-                f"at update {s.agent.updates}: an episode was recorded with bad values"
-            )
-        values = s.agent.update(batch)
+    agent_cfg = s.agent.cfg
+    try:
+        batch = s.replay.sample(agent_cfg.batch_size, agent_cfg.batch_length, s.rng)
+    except ValueError:
+        return None
+    if s.task is not None:
+        batch["reward"] = batch[reward_key(s.task)]
+    batch = {k: batch[k] for k in BATCH_KEYS}
+    bad = [k for k, v in batch.items() if v.dtype.kind == "f" and not np.isfinite(v).all()]
+    if bad:
+        raise TrainingDivergedError(
+            f"non-finite {', '.join(bad)} in a batch sampled from {s.replay.directory} "
+            f"at update {s.agent.updates}: an episode was recorded with bad values"
+        )
+    batch["frame"] = np.asarray(s.counters.frames)  # where train.csv puts the update
+    return batch
+
+
+def _learn(s: Session, batch: dict[str, np.ndarray]) -> tuple[dict[str, float], int]:
+    """One update (the learner's job): its values, and the frame it was due at."""
+    assert isinstance(s.agent, Agent)
+    frame = int(batch.pop("frame"))
+    values = s.agent.update(batch)
     bad = [k for k, v in values.items() if not math.isfinite(v)]
     if bad:
         raise TrainingDivergedError(
             f"non-finite {', '.join(bad)} at update {s.agent.updates}; the last good state "
             f"is {s.checkpoints / checkpoint.LAST} (rerun resumes from it)"
         )
-    return values
+    return values, frame
 
 
-def _evaluate(s: Session, cfg: RunConfig) -> None:
-    """`eval_episodes` episodes of the task policy's mean action, E at a time."""
+def _collect(s: Session, cfg: RunConfig) -> None:
+    """Takes the learner's last update (waiting for it), logs it, and gives its weights to
+    the networks the loop acts with."""
+    if not s.learner.pending:
+        return
+    values, frame = s.learner.result()
     c = s.counters
-    returns: list[float] = []
-    rows: list[dict[str, float]] = []
+    c.updates += 1
+    for key, value in values.items():
+        s.train_sums[key] = s.train_sums.get(key, 0.0) + value
+    s.train_count += 1
+    if s.train_count >= cfg.log_every:
+        row = {"frame": frame, "updates": c.updates}
+        row.update({k: v / s.train_count for k, v in s.train_sums.items()})
+        s.logs["train"].write(row)
+        s.scalars.write("train", row, frame)
+        c.train_rows += 1
+        s.train_sums, s.train_count = {}, 0
+    assert isinstance(s.agent, Agent) and s.acting is not None
+    if s.acting is not s.agent.nets:
+        s.acting.copy_from(s.agent.nets)
+
+
+def _start_eval(s: Session, cfg: RunConfig) -> None:
+    """Starts the evaluation of this frame (after logging the previous one): `eval_episodes`
+    episodes of the task policy's mean action."""
+    _finish_eval(s)
+    seeds = [int(s.rng.integers(2**31 - 1)) for _ in range(cfg.eval_episodes)]
+    torch_seed = int(s.rng.integers(2**31 - 1)) if s.evaluator.threaded else None
+    s.pending_eval = {"frame": s.counters.frames, "seeds": seeds, "torch_seed": torch_seed}
+    _launch_eval(s)
+
+
+def _launch_eval(s: Session) -> None:
+    """Hands `s.pending_eval` to the evaluator, with the agent's current weights."""
+    assert s.pending_eval is not None
+    generator = None
+    if isinstance(s.agent, Agent) and s.eval_nets is not s.agent.nets:
+        s.eval_nets.copy_from(s.agent.nets)
+        generator = torch.Generator(s.eval_nets.device)
+        generator.manual_seed(s.pending_eval["torch_seed"])
     with s.timings("eval"):
-        while len(returns) < cfg.eval_episodes:
-            n = min(s.envs.num, cfg.eval_episodes - len(returns))
-            batch_rows, batch_returns = _eval_episodes(s, n)
-            rows += batch_rows
-            returns += batch_returns
-    row = {"frame": c.frames, "return": float(np.mean(returns))}
-    row["return_std"] = float(np.std(returns))
-    for key in rows[0]:
-        row[key] = float(np.mean([r[key] for r in rows]))
+        s.evaluator.start(_evaluate, s, s.pending_eval["seeds"], generator)
+
+
+def _finish_eval(s: Session) -> None:
+    """Waits for the pending evaluation, if any, and logs it at the frame it started at."""
+    if s.pending_eval is None:
+        return
+    with s.timings("eval"):
+        row = {"frame": s.pending_eval["frame"], **s.evaluator.result()}
     with s.timings("logging"):
         s.logs["eval"].write(row)
-        s.scalars.write("eval", row, c.frames)
-    c.evals += 1
+        s.scalars.write("eval", row, row["frame"])
+    s.counters.evals += 1
+    s.pending_eval = None
 
 
-def _eval_episodes(s: Session, n: int) -> tuple[list[dict[str, float]], list[float]]:
-    """Evaluation episodes on envs 0..n-1: their metrics rows and returns."""
-    seeds = [int(s.rng.integers(2**31 - 1)) for _ in range(n)]
-    returns = [0.0] * n
+def _evaluate(s: Session, seeds: list[int], generator: torch.Generator | None) -> dict[str, float]:
+    """The evaluator's job: one episode per seed on the evaluation envs, E at a time; the
+    mean return, its std and the mean of each metric. Touches nothing of the loop's."""
+    returns: list[float] = []
+    rows: list[dict[str, float]] = []
+    for start in range(0, len(seeds), s.eval_envs.num):
+        batch_rows, batch_returns = _eval_episodes(
+            s, seeds[start : start + s.eval_envs.num], generator
+        )
+        rows += batch_rows
+        returns += batch_returns
+    row = {"return": float(np.mean(returns)), "return_std": float(np.std(returns))}
+    for key in rows[0]:
+        row[key] = float(np.mean([r[key] for r in rows]))
+    return row
+
+
+def _eval_episodes(
+    s: Session, seeds: list[int], generator: torch.Generator | None
+) -> tuple[list[dict[str, float]], list[float]]:
+    """Evaluation episodes on eval envs 0..n-1: their metrics rows and returns."""
+    returns = [0.0] * len(seeds)
     state: PolicyState = None
 
     def act(obs: Batch, infos: list[dict[str, Any]]) -> np.ndarray:
         nonlocal state
-        actions, state = s.agent.policy(obs, state, "eval")
+        if s.eval_nets is None:
+            actions, state = s.agent.policy(obs, state, "eval")
+        else:
+            actions, state = s.eval_nets.policy(obs, state, "eval", generator)
         return actions
 
     def on_step(step: Step) -> None:
         returns[step.worker] += _reward(s, step)
 
-    return run_episodes(s.envs, seeds, act, on_step), returns
+    return run_episodes(s.eval_envs, seeds, act, on_step), returns
 
 
 def _maybe_checkpoint(s: Session, cfg: RunConfig) -> None:
     """A rolling checkpoint every `checkpoint_every` frames and at the budget; a kept one
     at each milestone."""
     c = s.counters
+    with s.timings("checkpoint"):
+        s.writer.result()  # the previous write, done by now (its error, if any, is raised)
     reached = [
         m
         for m in cfg.milestones
         if m <= c.frames and not checkpoint.milestone_path(s.checkpoints, m).exists()
     ]
     due = s.clocks.checkpoint(c.frames) > 0 or c.frames >= s.budget
-    if due or reached:
-        with s.timings("checkpoint"):
-            checkpoint.save(s.checkpoints, s.state_dict(), milestone=max(reached, default=None))
+    if not (due or reached):
+        return
+    if s.pending_eval is not None and s.pending_eval["frame"] < c.frames:
+        _finish_eval(s)  # a checkpoint holds the weights of the evaluation it leaves pending
+    with s.timings("checkpoint"):
+        state = s.state_dict()
+        if s.writer.threaded:
+            state = checkpoint.detached(state)
+        s.writer.start(checkpoint.save, s.checkpoints, state, max(reached, default=None))
