@@ -7,8 +7,8 @@ configfile: "config/config.yaml"
 
 
 validate(config, "workflow/schemas/config.schema.yaml")
-# A note says why the profile leaves an env out; an overlay that runs the env cannot delete
-# the note it inherits from config/config.yaml, so the notes of envs that run go here.
+# A note says why the pipeline config leaves an env out; an overlay that runs the env cannot
+# delete the note it inherits from config/config.yaml, so the notes of envs that run go here.
 config["env_notes"] = {
     env: note for env, note in config["env_notes"].items() if env not in config["envs"]
 }

@@ -4,12 +4,12 @@ process, and a projection of one paper exploration run's wall time.
 1. The env pool alone (uniform actions, no learning): one env in this process, then the
    pool at E = 1, 2, ...; frames/s, speed-up over the one env, memory per worker (PSS and
    private MB, from /proc).
-2. The training loop (`focus explore` of --agent on --env, with --profile's schedule and
+2. The training loop (`focus explore` of --agent on --env, with --budget's schedule and
    --preset agents, --frames per run): the serial loop (envs {num: 1, overlap: false}, the
    loop as it was) and the pool with overlap at E = 1, 2, ...; end-to-end frames/s and
    updates/s over the run (start-up excluded), the same frames/s without the evaluations'
    time, the shares of its wall time, and the speed-ups over the serial loop.
-3. A PROJECTION, not a measurement: one exploration run of the paper profile on a node of
+3. A PROJECTION, not a measurement: one exploration run of the paper budget on a node of
    --cores cores, for each env measured in 1, from the rates measured above (the env's step
    time, the pool's CPU per env step, the act and bookkeeping times of the largest E, an
    eval step's time besides simulation, the time to save a paper-size checkpoint) and
@@ -17,7 +17,7 @@ process, and a projection of one paper exploration run's wall time.
    max(simulation, its updates) + bookkeeping; serially, their sum.
 
     python benchmarks/bench_loop.py [--env rs_lift] [--ms-env ms_banana] [--agent focus]
-        [--preset small] [--profile quick] [--frames 2000] [--envs 1 2] [--cores 16]
+        [--preset small] [--budget quick] [--frames 2000] [--envs 1 2] [--cores 16]
         [--t-update 0.1] [--repeats 1]
 
 With --repeats R every measurement is taken R times, the configurations interleaved (so a
@@ -136,7 +136,7 @@ def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
     from focus.runner.loop import RunSpec, run_stage
 
     print(
-        f"\nloop: explore {args.env} {args.agent}, profile {args.profile} schedule, "
+        f"\nloop: explore {args.env} {args.agent}, budget {args.budget} schedule, "
         f"{args.preset} preset, {args.frames} frames per run, device "
         f"{'cuda' if torch.cuda.is_available() else 'cpu'} ({torch.get_num_threads()} threads), "
         f"median of {args.repeats}"
@@ -151,7 +151,7 @@ def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
                 "envs": {"num": num, "overlap": overlap},
             }
             with tempfile.TemporaryDirectory() as run_dir:
-                spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.profile)
+                spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.budget)
                 summary = run_stage(replace(spec, run_overrides=overrides))
             wall = summary["wall_seconds_last_session"]
             eval_seconds = summary["wall_seconds_by_part"].get("eval", 0.0)
@@ -229,7 +229,7 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
     t_act, t_book = per_step(largest)
     t_act_1, t_book_1 = per_step(serial)
     # An evaluation step of the serial run, less the simulation: acting and bookkeeping.
-    eval_episodes = serial["evaluations"] * load_run_config(args.profile).eval_episodes
+    eval_episodes = serial["evaluations"] * load_run_config(args.budget).eval_episodes
     t_eval = serial["wall_seconds_by_part"]["eval"] / (eval_episodes * steps_per_episode)
     t_eval_rest = max(t_eval - envs[args.env][0], 0.0)
     u = num * repeat / paper.train_every
@@ -237,7 +237,7 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
         f"\nPROJECTION (not a measurement): one paper exploration run of {args.agent}: "
         f"{frames} frames, {updates} updates at t_update = {args.t_update} s (given), "
         f"{evals} evaluations of {paper.eval_episodes} episodes, {checkpoints} checkpoints; "
-        f"a node of {args.cores} cores, E = {num} (paper profile)."
+        f"a node of {args.cores} cores, E = {num} (paper budget)."
     )
     print(
         f"  measured here: act {t_act * 1000:.1f} ms per step of E={largest['num']} "
@@ -279,7 +279,7 @@ def main() -> None:
     parser.add_argument("--ms-env", default="ms_banana", help="a ManiSkill env for the pool")
     parser.add_argument("--agent", default="focus")
     parser.add_argument("--preset", default="small")
-    parser.add_argument("--profile", default="quick", help="the schedule (train ratio, evals)")
+    parser.add_argument("--budget", default="quick", help="the schedule (train ratio, evals)")
     parser.add_argument("--frames", type=int, default=2000, help="frames per loop run")
     parser.add_argument("--pool-steps", type=int, default=250, help="agent steps per env")
     parser.add_argument("--envs", type=int, nargs="+", help="E values (default 1..cores)")
@@ -293,13 +293,13 @@ def main() -> None:
     for name in (args.env, args.ms_env):
         if name and (rates := bench_pool(name, counts, args.pool_steps, args.repeats)):
             envs[name] = rates
-    profile = load_run_config(args.profile)
+    run_config = load_run_config(args.budget)
     allowed = []
     for num in counts:
         try:
             check_rounds(
-                load_run_config(args.profile, {"envs": {"num": num, "overlap": True}}),
-                load_env_config(args.env, profile.env_overrides),
+                load_run_config(args.budget, {"envs": {"num": num, "overlap": True}}),
+                load_env_config(args.env, run_config.env_overrides),
             )
             allowed.append(num)
         except ConfigError as err:

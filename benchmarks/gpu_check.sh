@@ -6,18 +6,18 @@
 #      (target <= 1.6);
 #   3. compile: true against eager at paper size (FOCUS and Dreamer);
 #   4. bench_loop.py at paper size for a few thousand frames, MuJoCo on EGL: the serial loop
-#      against the pool of the paper profile's E with overlap, and the projection of one
+#      against the pool of the paper budget's E with overlap, and the projection of one
 #      paper exploration run with FOCUS's measured t_update;
 #   5. the env check of rs_lift with the GPU renderer, and the GL renderer EGL gave MuJoCo.
 # Each part has its own time limit, so one slow part cannot take the others' time.
 #
 #     benchmarks/gpu_check.sh                      # on the GPU machine, from the checkout
-#     PRESET=small PROFILE=quick FRAMES=1000 ENVS=2 benchmarks/gpu_check.sh   # CPU smoke run
+#     PRESET=small BUDGET=quick FRAMES=1000 ENVS=2 benchmarks/gpu_check.sh    # CPU smoke run
 set -uo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 PRESET=${PRESET:-paper}
-PROFILE=${PROFILE:-paper}
+BUDGET=${BUDGET:-paper}
 FRAMES=${FRAMES:-5000}
 ENVS=${ENVS:-10}
 OUT=${OUT:-$(mktemp -d)}
@@ -40,9 +40,9 @@ part "3. compile: true against eager, $PRESET preset"
 timeout 200 $PY benchmarks/bench_update.py --presets "$PRESET" --agents focus dreamer \
     --repeats 5 --compile
 
-part "4. loop, $PRESET preset, $PROFILE schedule, $FRAMES frames per run"
+part "4. loop, $PRESET preset, $BUDGET schedule, $FRAMES frames per run"
 T_UPDATE=$(awk -v p="$PRESET" '$1 == "focus" && $2 == p {print $3 / 1000}' "$OUT/update.txt")
-timeout 270 $PY benchmarks/bench_loop.py --preset "$PRESET" --profile "$PROFILE" \
+timeout 270 $PY benchmarks/bench_loop.py --preset "$PRESET" --budget "$BUDGET" \
     --frames "$FRAMES" --envs "$ENVS" --ms-env "" --pool-steps 125 --cores "$CORES" \
     --t-update "${T_UPDATE:-0.1}"
 

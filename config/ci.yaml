@@ -2,7 +2,7 @@
 # An overlay of config/config.yaml: Snakemake merges it over that file key by key (a mapping
 # here changes only the keys it names, a list replaces the whole list), so it holds only what
 # differs.
-profile: ci                    # run settings: config/runs/ci.yaml
+budget: ci                     # run settings: config/budgets/ci.yaml
 scale: >-
   CI SCALE: a few hundred frames per run; a test of the pipeline, not a result.
 envs: [rs_lift]

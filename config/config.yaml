@@ -1,7 +1,8 @@
-# Default pipeline profile `quick`: the whole pipeline on a laptop CPU (~30 min on 2 cores),
-# on the envs that need no downloaded assets, with the `small` agents. NOT the paper's scale.
+# Default pipeline config, at the `quick` budget: the whole pipeline on a laptop CPU (~30 min
+# on 2 cores), on the envs that need no downloaded assets, with the `small` agents. NOT the
+# paper's scale.
 # The base of the overlays config/ci.yaml and config/paper.yaml (`--configfile`).
-profile: quick                 # run settings: config/runs/quick.yaml
+budget: quick                  # run settings: config/budgets/quick.yaml
 scale: >-
   QUICK SCALE: a few thousand frames per run, one seed, small agents, robosuite envs only.
   It exercises every stage of the paper's protocol; its numbers are not comparable to the
@@ -15,7 +16,7 @@ dense:
   agents: [focus, dreamer]
 probe:
   envs: [rs_lift, rs_stack]
-  # its budget: `probe` in config/runs/<profile>.yaml
+  # its settings: `probe` in config/budgets/<budget>.yaml
 recon:
   envs: [rs_lift, rs_stack]
 # The real-world path on a simulated recording (README: your own robot data); an overlay
@@ -23,12 +24,12 @@ recon:
 offline:
   dataset: "{results}/recordings/rs_stack"   # recorded by `focus offline-record`
   source: colour
-# Why this profile leaves an env out (the report's n/a cells say it). An overlay cannot drop
+# Why this pipeline config leaves an env out (the report's n/a cells say it). An overlay cannot drop
 # a key of this mapping, so the Snakefile keeps only the notes of envs the run leaves out.
 env_notes:
-  ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
-  ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
-  ms_can: "ManiSkill env, needs its downloaded assets (focus assets download); not in this profile"
+  ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this pipeline config"
+  ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this pipeline config"
+  ms_can: "ManiSkill env, needs its downloaded assets (focus assets download); not in this pipeline config"
 results: results
 container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
 reports: reports

@@ -1,5 +1,5 @@
 # Environment settings (SPEC sections 1, 2 and 8). Every key here is typed and range-checked
-# by focus.envs.config; a profile may override any of them per env.
+# by focus.envs.config; a budget may override any of them (`env_overrides`).
 common:
   image_size: 64
   action_repeat: 2

@@ -2,7 +2,7 @@
 # An overlay of config/config.yaml: Snakemake merges it over that file key by key (a mapping
 # here changes only the keys it names, a list replaces the whole list), so it holds only what
 # differs. Every env runs, so none keeps a note (`env_notes`, Snakefile).
-profile: paper                 # run settings: config/runs/paper.yaml
+budget: paper                  # run settings: config/budgets/paper.yaml
 scale: >-
   PAPER SCALE: 2M exploration frames, 100k adaptation frames, 3 seeds, paper-size agents.
 envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]

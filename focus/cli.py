@@ -74,7 +74,7 @@ def _train(args: argparse.Namespace) -> None:
             agent=args.agent,
             seed=args.seed,
             run_dir=Path(args.run_dir),
-            profile=args.profile,
+            budget=args.budget,
             task=args.task,
             source=Path(args.source) if getattr(args, "source", None) else None,
             run_overrides=_parse_overrides(args.set),
@@ -103,7 +103,7 @@ def _recon(args: argparse.Namespace) -> None:
 def _run_config(args: argparse.Namespace):
     from focus.runner.config import load_run_config
 
-    return load_run_config(args.profile, _parse_overrides(args.set))
+    return load_run_config(args.budget, _parse_overrides(args.set))
 
 
 def _probe_data(args: argparse.Namespace) -> None:
@@ -201,10 +201,10 @@ def _add_training(sub, stage: str, help_text: str) -> None:
         + ("; or `random`, the uniform-action control" if stage == "explore" else ""),
     )
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
+    parser.add_argument("--budget", default="quick", help="config/budgets/<budget>.yaml")
     parser.add_argument("--run-dir", required=True, help="output; rerunning resumes it")
     parser.add_argument("--task", help="sparse task for the task reward (default: the env's first)")
-    parser.add_argument("--set", action="append", default=[], help="run config KEY=VALUE")
+    parser.add_argument("--set", action="append", default=[], help="budget KEY=VALUE")
     parser.add_argument("--agent-set", action="append", default=[], help="agent KEY=VALUE")
     if stage == "adapt":
         parser.add_argument("--from", dest="source", required=True, help="exploration run dir")
@@ -256,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     probe.add_argument("--agent-set", action="append", default=[], help="both models' KEY=VALUE")
     for probe_parser, run in ((probe_data, _probe_data), (probe, _probe)):
         probe_parser.add_argument("--seed", type=int, default=0)
-        probe_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
+        probe_parser.add_argument("--budget", default="quick", help="config/budgets/<budget>.yaml")
         probe_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
         probe_parser.set_defaults(run=run)
 
@@ -278,7 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
     offline.add_argument("--agent-set", action="append", default=[], help="both models' KEY=VALUE")
     for offline_parser, run in ((record, _offline_record), (offline, _offline)):
         offline_parser.add_argument("--seed", type=int, default=0)
-        offline_parser.add_argument("--profile", default="quick", help="config/runs/<profile>.yaml")
+        offline_parser.add_argument(
+            "--budget", default="quick", help="config/budgets/<budget>.yaml"
+        )
         offline_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
         offline_parser.set_defaults(run=run)
 
@@ -294,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         analysis = sub.add_parser(stage, help=text)
         analysis.add_argument("--results", default="results")
-        analysis.add_argument("--config", default="config/config.yaml", help="pipeline profile")
+        analysis.add_argument("--config", default="config/config.yaml", help="pipeline config")
         analysis.add_argument("--out", default="reports")
         analysis.set_defaults(run=_analysis)
     return parser

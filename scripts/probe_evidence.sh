@@ -1,18 +1,18 @@
 #!/usr/bin/env bash
-# Regenerates docs/evidence/: the world-model probe of rs_lift and rs_stack at the budget of
-# issue 10's search (quick profile's data and `small` models, 42 training episodes, 5000
+# Regenerates docs/evidence/: the world-model probe of rs_lift and rs_stack at the scale of
+# issue 10's search (the `quick` budget's data and `small` models, 42 training episodes, 5000
 # updates), both envs side by side, one thread each. About 1 h 10 min on 2 CPU cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$PWD/.venv/bin:$PATH"
 RESULTS=${RESULTS:-results/evidence}
 mkdir -p "$RESULTS"
-BUDGET=(--set probe.train_episodes=42 --set probe.updates=5000 --set probe.eval_every=500)
+SEARCH=(--set probe.train_episodes=42 --set probe.updates=5000 --set probe.eval_every=500)
 for env in rs_lift rs_stack; do
     (
         export OMP_NUM_THREADS=1
-        focus probe-data --env "$env" --profile quick "${BUDGET[@]}" --out "$RESULTS/probe/$env/data"
-        focus probe --env "$env" --profile quick "${BUDGET[@]}" \
+        focus probe-data --env "$env" --budget quick "${SEARCH[@]}" --out "$RESULTS/probe/$env/data"
+        focus probe --env "$env" --budget quick "${SEARCH[@]}" \
             --data "$RESULTS/probe/$env/data" --out "$RESULTS/probe/$env"
     ) > "$RESULTS.$env.log" 2>&1 &
 done

@@ -40,7 +40,7 @@ def ms_asset_root() -> Path:
 @pytest.fixture(scope="session")
 def stack_recording(tmp_path_factory) -> Path:
     """rs_stack recorded once per session as robot data (robomimic HDF5, no masks; the
-    `ci` profile's sizes), shared by the tests of the offline path."""
+    `ci` budget's sizes), shared by the tests of the offline path."""
     from focus.offline.record import record_robot_dataset
     from focus.runner.config import load_run_config
 

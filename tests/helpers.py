@@ -1,6 +1,6 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
 rotation of objects left at rest after a known turn; measure the gripper's response; run the
-`focus` command, optionally killed (SIGKILL) inside a chosen write; read a pipeline profile as
+`focus` command, optionally killed (SIGKILL) inside a chosen write; read a pipeline config as
 Snakemake merges it; wait for processes to end."""
 
 from __future__ import annotations
@@ -117,13 +117,13 @@ def focus_process(arguments: list[str], kill_at: tuple[str, int] | None = None, 
     return subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env, check=False)
 
 
-def pipeline_config(profile: str) -> dict[str, Any]:
-    """The pipeline config a run of `profile` (a file under config/) sees: the overlay merged
+def pipeline_config(name: str) -> dict[str, Any]:
+    """The pipeline config a run of `name` (a file under config/) sees: the overlay merged
     over config/config.yaml by Snakemake's own merge, as `--configfile` does."""
     from snakemake.utils import update_config
 
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
-    update_config(config, yaml.safe_load((ROOT / "config" / profile).read_text()))
+    update_config(config, yaml.safe_load((ROOT / "config" / name).read_text()))
     return config
 
 

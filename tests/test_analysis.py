@@ -30,7 +30,7 @@ def _run(root: Path, stage: str, env: str, agent: str, seed: int, rows: list[dic
     evals = [{"frame": r["frame"], "return": r["return"]} for r in rows]
     pd.DataFrame(evals).to_csv(run_dir / "eval.csv", index=False)
     summary = {"stage": stage, "env": env, "agent": agent, "seed": seed, "task": task or "push"}
-    summary.update(frames=rows[-1]["frame"], profile="test")
+    summary.update(frames=rows[-1]["frame"], budget="test")
     (run_dir / "summary.json").write_text(json.dumps(summary))
 
 
@@ -100,7 +100,7 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     dreamer = t1[(t1.agent == "dreamer") & (t1.column == "RedCube Push")].iloc[0]
     assert dreamer["mean"] == 0.0 and dreamer["seeds"] == 1
     p2e = t1[(t1.agent == "p2e") & (t1.column == "RedCube Push")].iloc[0]
-    assert p2e["status"] == "agent not in profile"
+    assert p2e["status"] == "agent not planned"
     faucet = t1[(t1.agent == "focus") & (t1.column == "Faucet Turn")].iloc[0]
     assert "needs its downloaded assets" in faucet["status"]
     t2 = pd.read_csv(out / "tables" / "table2_exploration.csv")
@@ -127,7 +127,7 @@ def test_figures_and_report(synthetic):
     report = stages.run_report(results, scope, out).read_text()
     assert "CI SCALE" in report
     assert "| FOCUS | RedCube Push | 0.67 | 3.00 ± 1.41 (n=2) |" in report
-    assert "| APT | RedCube Push | 0 | n/a: agent not in profile |" in report
+    assert "| APT | RedCube Push | 0 | n/a: agent not planned |" in report
     assert "[dense_tasks](figures/dense_tasks.png)" in report
     assert _control_pixels(out / "figures" / "exploration_over_time.png") == 0  # no control runs
 

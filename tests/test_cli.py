@@ -53,7 +53,7 @@ def test_check_env_writes_card(name, tmp_path):
 def test_simulator_messages_only_with_verbose(tmp_path):
     """An exploration job's log (stdout and stderr) holds its progress lines and, unless asked
     for, none of robosuite's INFO or WARNING messages."""
-    job = ["explore", "--env", "rs_lift", "--agent", "random", "--profile", "ci"]
+    job = ["explore", "--env", "rs_lift", "--agent", "random", "--budget", "ci"]
     job += ["--set", "explore.frames=50"]
     quiet = _focus(*job, "--run-dir", str(tmp_path / "quiet"), env={"FOCUS_VERBOSE": ""})
     verbose = _focus("--verbose", *job, "--run-dir", str(tmp_path / "verbose"))

@@ -114,6 +114,15 @@ def test_run_settings_are_range_checked(override, message):
         load_run_config("ci", override)
 
 
+def test_unknown_budget_lists_valid_budgets():
+    from focus.runner.config import load_run_config
+
+    with pytest.raises(
+        ConfigError, match=r"^unknown budget 'qiuck'; valid budgets: ci, paper, quick$"
+    ):
+        load_run_config("qiuck")
+
+
 @pytest.mark.parametrize(
     ("override", "message"),
     [
@@ -145,8 +154,8 @@ def test_env_counts_are_range_checked_and_rounds_must_divide_the_schedules():
     with pytest.raises(ConfigError, match=r"'envs\.overlap' must be bool"):
         load_run_config("ci", {"envs": {"overlap": "yes"}})
     lift = load_env_config("rs_lift")  # 250-frame episodes
-    for profile in ("ci", "quick", "paper"):
-        config = load_run_config(profile)
+    for budget in ("ci", "quick", "paper"):
+        config = load_run_config(budget)
         check_rounds(config, load_env_config("rs_lift", config.env_overrides))
     with pytest.raises(ConfigError, match=r"envs.num=3 on rs_lift: eval_every=10000 .* 750"):
         check_rounds(load_run_config("paper", {"envs": {"num": 3}}), lift)

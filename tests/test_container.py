@@ -100,8 +100,8 @@ with SnakemakeApi(OutputSettings(quiet={Quietness.ALL})) as api:
 
 def test_every_command_of_the_paper_plan_runs_in_the_image():
     """What `--sdm apptainer` does with the plan, checked without the binary: each rule that
-    runs a command is a shell rule carrying the profile's image. A `run:` block executes in
-    Snakemake's own process, outside any container, so it must be a local rule."""
+    runs a command is a shell rule carrying the pipeline config's image. A `run:` block
+    executes in Snakemake's own process, outside any container, so it must be a local rule."""
     result = subprocess.run(
         [sys.executable, "-c", RULES], capture_output=True, text=True, cwd=ROOT, check=False
     )

@@ -92,7 +92,7 @@ def test_offline_trains_scores_draws_and_resumes_after_kill(stack_recording, tmp
     segment_dataset(stack_recording, "colour")
     out = tmp_path / "run"
     command = [sys.executable, "-m", "focus.cli", "offline", "--dataset", str(stack_recording)]
-    command += ["--source", "colour", "--profile", "ci", "--out", str(out)]
+    command += ["--source", "colour", "--budget", "ci", "--out", str(out)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while not (out / "checkpoints" / "last.pt").exists() and time.monotonic() < deadline:

@@ -271,6 +271,6 @@ def test_segment_and_offline_fail_in_one_line_before_writing(tmp_path, capsys):
         ("sam3", "unknown mask source 'sam3'; valid sources: given, colour, sam2"),
     ):
         command = ["offline", "--dataset", str(tmp_path), "--source", source, "--out", str(out)]
-        assert main([*command, "--profile", "ci"]) == 1
+        assert main([*command, "--budget", "ci"]) == 1
         assert capsys.readouterr().err.startswith(f"focus: error: {message}")
         assert not out.exists()

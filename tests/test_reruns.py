@@ -20,7 +20,7 @@ from focus.runner import checkpoint
 from focus.runner.rundir import RunDirectory, RunDirError
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPLORE = ["explore", "--env", "rs_lift", "--profile", "ci"]
+EXPLORE = ["explore", "--env", "rs_lift", "--budget", "ci"]
 
 
 def _rows(path: Path) -> list[dict]:
@@ -205,20 +205,20 @@ def test_an_edit_retrains_exactly_the_runs_it_changes(tmp_path):
 
 
 def test_the_fingerprint_names_every_argument_that_makes_a_run(tmp_path):
-    """Another seed, agent, profile, task or override on the same directory is another run
+    """Another seed, agent, budget, task or override on the same directory is another run
     (the defect: a finished run was returned for any of them)."""
     from focus.runner.loop import Run, RunSpec
 
     def fingerprint(**changes) -> dict:
         spec = {"stage": "explore", "env": "rs_lift", "agent": "dreamer", "seed": 0}
-        spec |= {"run_dir": tmp_path / "run", "profile": "ci"} | changes
+        spec |= {"run_dir": tmp_path / "run", "budget": "ci"} | changes
         return Run(RunSpec(**spec)).fingerprint()
 
     base = fingerprint()
     variants = [
         fingerprint(seed=1),
         fingerprint(agent="apt"),
-        fingerprint(profile="quick"),
+        fingerprint(budget="quick"),
         fingerprint(stage="dense"),
         fingerprint(run_overrides={"eval_episodes": 2}),
         fingerprint(agent_overrides={"batch_size": 4}),

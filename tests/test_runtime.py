@@ -245,7 +245,7 @@ def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path
     episode's files renamed into place) each stop it with no worker left behind; each rerun
     resumes, and the finished run has every episode once, in order, the workers' in turn."""
     run_dir = tmp_path / "run"
-    arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--profile", "ci"]
+    arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--budget", "ci"]
     arguments += ["--run-dir", str(run_dir), "--set", "explore.frames=400"]
     stderr = tmp_path / "stderr.txt"
 

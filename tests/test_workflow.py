@@ -1,5 +1,6 @@
-"""The Snakemake workflow: planned jobs per profile, schema validation, and the `ci` profile
-end to end with real simulators (tables, figures, report; reruns only what changed)."""
+"""The Snakemake workflow: planned jobs per pipeline config, schema validation, and the `ci`
+pipeline config end to end with real simulators (tables, figures, report; reruns only what
+changed)."""
 
 import json
 import os
@@ -42,7 +43,7 @@ def _job_counts(output: str) -> dict[str, int]:
     return {rule: int(n) for rule, n in counts.items()}
 
 
-def test_paper_profile_plans_every_job(tmp_path):
+def test_paper_config_plans_every_job(tmp_path):
     empty = ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]  # no earlier results
     plan = _snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout
     counts = _job_counts(plan)
@@ -70,13 +71,13 @@ def test_paper_profile_plans_every_job(tmp_path):
     assert " gpu=0," in job(CONTROL) and " gpu=1," in job("apt")
 
 
-@pytest.mark.parametrize("profile", ["config.yaml", "paper.yaml", "ci.yaml"])
-def test_control_adds_one_explore_job_per_env_and_seed(profile, tmp_path):
-    where = ["--configfile", f"config/{profile}"]
+@pytest.mark.parametrize("pipeline", ["config.yaml", "paper.yaml", "ci.yaml"])
+def test_control_adds_one_explore_job_per_env_and_seed(pipeline, tmp_path):
+    where = ["--configfile", f"config/{pipeline}"]
     where += ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]
     with_control = _job_counts(_snakemake("-n", *where).stdout)
     without = _job_counts(_snakemake("-n", *where, "controls=[]").stdout)
-    config = pipeline_config(profile)
+    config = pipeline_config(pipeline)
     assert config["controls"] == [CONTROL]
     added = len(config["envs"]) * len(config["seeds"])
     assert with_control["explore"] == without["explore"] + added
@@ -103,7 +104,7 @@ def test_unknown_agent_names_stop_the_plan_naming_them(override, key, unknown, v
     assert message in result.stdout + result.stderr
 
 
-def test_default_profile_plans_the_whole_pipeline(tmp_path):
+def test_default_config_plans_the_whole_pipeline(tmp_path):
     result = _snakemake("-n", "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p")
     counts = _job_counts(result.stdout)
     assert counts["explore"] == 10 and counts["adapt"] == 8 and counts["dense"] == 4
@@ -127,7 +128,7 @@ def test_schema_violation_names_the_key(tmp_path):
 def _assert_our_cells(config: dict, reports: Path) -> None:
     """Every planned run finished at its budget, and every cell of ours in Tables 1 and 2
     (planned env x explorer) has status ok over all seeds; the probe and recon have rows."""
-    budgets = load_run_config(config["profile"])
+    budget = load_run_config(config["budget"])
     runs = pd.read_csv(reports / "data" / "runs.csv", keep_default_na=False)
     explorers = config["agents"] + config["controls"]
 
@@ -139,7 +140,7 @@ def _assert_our_cells(config: dict, reports: Path) -> None:
     planned |= runs_of("dense", config["dense"]["envs"], config["dense"]["agents"])
     assert set(zip(runs.stage, runs.env, runs.agent, runs.seed, strict=True)) == planned
     for stage in ("explore", "adapt", "dense"):
-        assert (runs[runs.stage == stage].frames >= getattr(budgets, stage).frames).all(), stage
+        assert (runs[runs.stage == stage].frames >= getattr(budget, stage).frames).all(), stage
     tables = reports / "tables"
     t1 = pd.read_csv(tables / "table1_sparse_found.csv", keep_default_na=False)
     ours = t1[t1.env.isin(config["envs"]) & t1.agent.isin(explorers)]
@@ -158,7 +159,7 @@ def _assert_our_cells(config: dict, reports: Path) -> None:
 
 
 @pytest.mark.slow
-def test_ci_profile_end_to_end(tmp_path):
+def test_ci_pipeline_end_to_end(tmp_path):
     results, reports = tmp_path / "results", tmp_path / "reports"
     where = [
         "--configfile",
@@ -185,14 +186,14 @@ def test_ci_profile_end_to_end(tmp_path):
         cell = rf"\| {label} \| RedCube Push \| [^|]+ \| \d+\.\d\d ± 0\.00 \(n=1\) \|"
         assert re.search(cell, report), agent
     assert "| Red cube | contact | " in report.split("## Against the random control")[1]
-    assert "env not in the `ci` profile" in report  # e.g. the ManiSkill cells
+    assert "env not planned at the `ci` budget" in report  # e.g. the ManiSkill cells
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
     # (Snakemake compares content checksums, so a mere touch would not count).
     agent_file = ROOT / "config" / "agents" / "apt.yaml"
     original = agent_file.read_text()
     try:
-        agent_file.write_text(original + "# changed by test_ci_profile_end_to_end\n")
+        agent_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
         counts = _job_counts(_snakemake("-n", *where).stdout)
     finally:
         agent_file.write_text(original)

@@ -31,11 +31,11 @@ def find_runs(results: Path) -> pd.DataFrame:
                 "agent": info["agent"],
                 "seed": int(info["seed"]),
                 "frames": int(info["frames"]),
-                "profile": info.get("profile", ""),
+                "budget": info.get("budget", ""),
                 "path": str(summary.parent),
             }
         )
-    return pd.DataFrame(rows, columns=[*RUN_KEYS, "frames", "profile", "path"])
+    return pd.DataFrame(rows, columns=[*RUN_KEYS, "frames", "budget", "path"])
 
 
 def _read_each(runs: pd.DataFrame, name: str) -> pd.DataFrame:

@@ -121,7 +121,7 @@ def _verdict(value: object) -> str:
 def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
     """The probe's lines for REPORT.md and `tables/probe.md`."""
     if table.empty:
-        return ["No probe runs in this profile."]
+        return ["No probe runs in this pipeline config."]
     lines = []
     for run in runs.itertuples():
         lines.append(

@@ -44,7 +44,7 @@ def _versus_control(agent: pd.Series, control: pd.Series) -> str:
 def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
     lines = ["", "## Against the random control", ""]
     if published.CONTROL not in scope.controls:
-        return [*lines, "No random control in this profile."]
+        return [*lines, "No random control in this pipeline config."]
     agents = [a for a in published.AGENTS if a in scope.agents]
     lines += [
         "Per env and metric (Table 2): each agent's mean minus the random control's, on the "
@@ -82,7 +82,7 @@ def render(
     lines = [
         "# FOCUS reproduction report",
         "",
-        f"**Scale: profile `{scope.profile}`.** {scope.scale}",
+        f"**Scale: budget `{scope.budget}`.** {scope.scale}",
         "",
         f"- envs: {', '.join(scope.envs)}; agents: {', '.join(scope.agents)}; "
         f"controls: {', '.join(scope.controls) or 'none'}; "
@@ -92,7 +92,7 @@ def render(
         f"- finished runs: {len(runs)}",
         "",
         "The paper's numbers are means over 3 seeds of 2M-frame exploration runs; ours are mean ± "
-        "standard deviation over the seeds of this profile (n = seeds). "
+        "standard deviation over the seeds of this pipeline config (n = seeds). "
         f"{published.AGENT_LABELS[published.CONTROL]} is uniform random actions on the same "
         "envs, seeds and budget; the paper has no such row (—).",
         "",
@@ -136,7 +136,7 @@ def render(
         "",
     ]
     if recon.empty:
-        lines.append("No reconstruction runs in this profile.")
+        lines.append("No reconstruction runs in this pipeline config.")
     else:
         rgb = recon[recon["metric"] == "rgb_mse"]
         wide = rgb.pivot_table(index=["env", "object", "split"], columns="model", values="value")

@@ -1,4 +1,4 @@
-"""What a pipeline profile covers: the envs, agents, controls and seeds whose cells a report
+"""What a pipeline config covers: the envs, agents, controls and seeds whose cells a report
 expects."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from focus.errors import FocusError
 
 @dataclass(frozen=True)
 class Scope:
-    profile: str
+    budget: str  # the run settings of every run (config/budgets/<budget>.yaml)
     scale: str  # one line saying how this scale relates to the paper's
     envs: tuple[str, ...]
     agents: tuple[str, ...]
@@ -23,7 +23,7 @@ class Scope:
     dense_agents: tuple[str, ...]
     probe_envs: tuple[str, ...]
     recon_envs: tuple[str, ...]
-    env_notes: dict[str, str]  # why an env is not in the profile
+    env_notes: dict[str, str]  # why an env is not planned
 
     @property
     def explorers(self) -> tuple[str, ...]:
@@ -31,7 +31,7 @@ class Scope:
         return (*self.agents, *self.controls)
 
     def missing_env(self, env: str) -> str:
-        return self.env_notes.get(env, f"env not in the `{self.profile}` profile")
+        return self.env_notes.get(env, f"env not planned at the `{self.budget}` budget")
 
 
 def load_scope(path: Path) -> Scope:
@@ -40,7 +40,7 @@ def load_scope(path: Path) -> Scope:
     data = yaml.safe_load(Path(path).read_text())
     try:
         return Scope(
-            profile=data["profile"],
+            budget=data["budget"],
             scale=data["scale"],
             envs=tuple(data["envs"]),
             agents=tuple(data["agents"]),

@@ -65,14 +65,14 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
         tables.table1_layout(t1),
         out / TABLE1_STEM,
         f"Table 1: sparse rewards found during exploration, mean ± std over seeds "
-        f"(profile {scope.profile}). {CONTROL_NOTE}",
+        f"(budget {scope.budget}). {CONTROL_NOTE}",
     )
     t2 = tables.table2(metrics, scope)
     tables.write_table(
         t2,
         tables.table2_layout(t2),
         out / TABLE2_STEM,
-        f"Table 2: exploration metrics, mean ± std over seeds (profile {scope.profile}). "
+        f"Table 2: exploration metrics, mean ± std over seeds (budget {scope.budget}). "
         f"{CONTROL_NOTE}",
     )
 
@@ -92,7 +92,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         panels,
         [f"{DENSE_TASK_NAMES.get(e, e)} ({e})" for (e,) in panels],
         "evaluation return",
-        f"Dense tasks: FOCUS vs Dreamer ({scope.profile})",
+        f"Dense tasks: FOCUS vs Dreamer ({scope.budget})",
         folder / "dense_tasks",
     )
     adapt = _read(data / "curves_adapt.csv")
@@ -103,7 +103,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         adapt_panels,
         [f"{e} {t}" for e, t in adapt_panels],
         "evaluation return (sparse)",
-        f"Adaptation ({scope.profile})",
+        f"Adaptation ({scope.budget})",
         folder / "adaptation",
     )
     exploration = _read(data / "curves_exploration.csv")
@@ -114,7 +114,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         explore_panels,
         [f"{e}: {m}" for e, m in explore_panels],
         "per episode",
-        f"Exploration metrics over time ({scope.profile})",
+        f"Exploration metrics over time ({scope.budget})",
         folder / "exploration_over_time",
     )
     for env in scope.recon_envs:

@@ -42,7 +42,7 @@ def table1(found: pd.DataFrame, scope: Scope) -> pd.DataFrame:
             if env not in scope.envs:
                 status, mean, std, seeds = scope.missing_env(env), math.nan, math.nan, 0
             elif agent not in scope.explorers:
-                status, mean, std, seeds = "agent not in profile", math.nan, math.nan, 0
+                status, mean, std, seeds = "agent not planned", math.nan, math.nan, 0
             elif hit is None:
                 status, mean, std, seeds = "no finished run", math.nan, math.nan, 0
             else:
@@ -70,7 +70,7 @@ def table2(metrics: pd.DataFrame, scope: Scope) -> pd.DataFrame:
                 elif env not in scope.envs:
                     status = scope.missing_env(env)
                 elif agent not in scope.explorers:
-                    status = "agent not in profile"
+                    status = "agent not planned"
                 elif hit is None:
                     status = "no finished run"
                 else:

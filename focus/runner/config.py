@@ -1,4 +1,4 @@
-"""Run settings per profile (SPEC section 1 for `paper`), from `config/runs/<profile>.yaml`."""
+"""A budget's run settings (SPEC section 1 for `paper`), from `config/budgets/<budget>.yaml`."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # importing focus.envs would import the simulators' gymnasium
     # orchestrator's environment (Snakemake imports this module) has none
     from focus.envs.config import EnvConfig
 
-RUNS_DIR = CONFIG_DIR / "runs"
+BUDGETS_DIR = CONFIG_DIR / "budgets"
 PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe trains
 
 
@@ -84,7 +84,7 @@ class OfflineConfig:
 
 @dataclass(frozen=True)
 class RunConfig:
-    profile: str
+    budget: str
     agent_preset: str
     explore: StageBudget
     adapt: StageBudget
@@ -98,23 +98,23 @@ class RunConfig:
     log_every: PositiveInt  # updates between rows of train.csv
     replay_capacity: PositiveInt  # agent steps
     keep_replay: bool  # adaptation continues with the exploration replay
-    env_overrides: dict[str, Any]  # applied to every env of the profile
+    env_overrides: dict[str, Any]  # applied to every env of the budget
     envs: EnvsConfig
     probe: ProbeConfig
     offline: OfflineConfig
 
 
-def profiles() -> list[str]:
-    return sorted(p.stem for p in RUNS_DIR.glob("*.yaml"))
+def budgets() -> list[str]:
+    return sorted(p.stem for p in BUDGETS_DIR.glob("*.yaml"))
 
 
-def load_run_config(profile: str, overrides: dict[str, Any] | None = None) -> RunConfig:
-    path = RUNS_DIR / f"{profile}.yaml"
+def load_run_config(budget: str, overrides: dict[str, Any] | None = None) -> RunConfig:
+    path = BUDGETS_DIR / f"{budget}.yaml"
     if not path.exists():
-        raise ConfigError(f"unknown profile '{profile}'; valid profiles: {', '.join(profiles())}")
+        raise ConfigError(f"unknown budget '{budget}'; valid budgets: {', '.join(budgets())}")
     config = build(RunConfig, merge(read_yaml(path), overrides or {}))
-    if config.profile != profile:
-        raise ConfigError(f"{path}: profile must be '{profile}'")
+    if config.budget != budget:
+        raise ConfigError(f"{path}: budget must be '{budget}'")
     if config.agent_preset not in PRESETS:
         raise ConfigError(f"config key 'agent_preset' must be one of {', '.join(PRESETS)}")
     _validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")

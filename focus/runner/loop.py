@@ -56,7 +56,7 @@ class RunSpec:
     agent: str
     seed: int
     run_dir: Path
-    profile: str
+    budget: str
     task: str | None = None  # sparse task whose reward trains the task head (explore/adapt)
     source: Path | None = None  # adapt: the exploration run directory
     run_overrides: dict[str, Any] = field(default_factory=dict)
@@ -66,7 +66,7 @@ class RunSpec:
 class Run:
     def __init__(self, spec: RunSpec) -> None:
         self.spec = spec
-        self.cfg: RunConfig = load_run_config(spec.profile, spec.run_overrides)
+        self.cfg: RunConfig = load_run_config(spec.budget, spec.run_overrides)
         self.learns = spec.agent != CONTROL
         if not self.learns and (spec.stage != "explore" or spec.agent_overrides):
             raise ConfigError(
@@ -124,7 +124,7 @@ class Run:
             "agent": spec.agent,
             "seed": spec.seed,
             "task": self.task,
-            "profile": spec.profile,
+            "budget": spec.budget,
         }
 
     def resolved_config(self) -> dict[str, Any]:

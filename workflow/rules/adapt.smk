@@ -13,7 +13,7 @@ rule adapt:
             "adapt", wildcards.env, wildcards.task, wildcards.agent, f"seed{wildcards.seed}"
         ),
         source=lambda wildcards, input: input.explored.rsplit("/", 1)[0],
-        profile=PROFILE,
+        budget=BUDGET,
     log:
         f"{RESULTS}/logs/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
     threads: TRAIN["threads"]
@@ -23,5 +23,5 @@ rule adapt:
         runtime=TRAIN["runtime"],
     shell:
         "OMP_NUM_THREADS={threads} focus adapt --env {wildcards.env} --agent {wildcards.agent} "
-        "--seed {wildcards.seed} --task {wildcards.task} --profile {params.profile} "
+        "--seed {wildcards.seed} --task {wildcards.task} --budget {params.budget} "
         "--from {params.source} --run-dir {params.run_dir} > {log} 2>&1"

@@ -1,4 +1,4 @@
-# Shared names: paths, the profile's run settings, and the inputs each stage depends on.
+# Shared names: paths, the budget's run settings, and the inputs each stage depends on.
 import glob
 import os
 import sys
@@ -15,8 +15,8 @@ from focus.runner.rundir import training_code  # standard library only
 
 RESULTS = config["results"]
 REPORTS = config["reports"]
-PROFILE = config["profile"]
-RUN_CONFIG = f"config/runs/{PROFILE}.yaml"
+BUDGET = config["budget"]
+RUN_CONFIG = f"config/budgets/{BUDGET}.yaml"
 AGENT_PRESET = yaml.safe_load(open(RUN_CONFIG))["agent_preset"]
 PROBE_PRESET = yaml.safe_load(open(RUN_CONFIG))["probe"]["preset"]
 OFFLINE_PRESET = yaml.safe_load(open(RUN_CONFIG))["offline"]["preset"]
@@ -29,8 +29,8 @@ CONTROL_NAMES = (CONTROL,)
 
 
 def check_names(key, names, valid):
-    """The schema checks a profile's types; the names of agents and controls are checked here,
-    against the package's own list."""
+    """The schema checks a pipeline config's types; the names of agents and controls are
+    checked here, against the package's own list."""
     unknown = [name for name in names if name not in valid]
     if unknown:
         raise ValueError(f"config key '{key}': unknown {unknown}; valid: {', '.join(valid)}")
@@ -77,7 +77,7 @@ MASK_CODE = sorted(
     glob.glob("focus/masks/*.py") + ["focus/offline/episodes.py", "focus/probe/metrics.py"]
 )
 OFFLINE_CODE = sorted(set(TRAIN_CODE + PROBE_CODE + MASK_CODE + glob.glob("focus/offline/*.py")))
-# A recorded dataset to train on offline, when the profile names one ({results}: RESULTS).
+# A recorded dataset to train on offline, when the pipeline config names one ({results}: RESULTS).
 OFFLINE = config.get("offline")
 OFFLINE_DATASET = OFFLINE["dataset"].format(results=RESULTS) if OFFLINE else None
 

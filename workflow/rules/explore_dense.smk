@@ -19,7 +19,7 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
         params:
             stage=stage,
             run_dir=lambda wildcards, output: os.path.dirname(output[0]),
-            profile=PROFILE,
+            budget=BUDGET,
         log:
             f"{RESULTS}/logs/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
         threads: TRAIN["threads"]
@@ -31,5 +31,5 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
         # loop has ended (snakemake/snakemake#2832); the directives above are evaluated here.
         shell:
             "OMP_NUM_THREADS={threads} focus {params.stage} --env {wildcards.env} "
-            "--agent {wildcards.agent} --seed {wildcards.seed} --profile {params.profile} "
+            "--agent {wildcards.agent} --seed {wildcards.seed} --budget {params.budget} "
             "--run-dir {params.run_dir} > {log} 2>&1"

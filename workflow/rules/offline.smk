@@ -1,10 +1,10 @@
-# The paper's real-world path, when the profile names a recorded dataset (`offline:`):
+# The paper's real-world path, when the pipeline config names a recorded dataset (`offline:`):
 # its masks from one source, then FOCUS and Dreamer world models trained offline on it.
 
 
 rule offline_record:
     """robosuite episodes recorded as a robot's would be (robomimic HDF5 without masks,
-    prompts, the true segmentation aside); used when the profile's dataset is
+    prompts, the true segmentation aside); used when the pipeline config's dataset is
     {results}/recordings/<env>."""
     input:
         RUN_CONFIG,
@@ -15,7 +15,7 @@ rule offline_record:
     output:
         f"{RESULTS}/recordings/{{env}}/recording.yaml",
     params:
-        profile=PROFILE,
+        budget=BUDGET,
     log:
         f"{RESULTS}/logs/offline/record_{{env}}.log",
     threads: LIGHT["threads"]
@@ -24,13 +24,13 @@ rule offline_record:
         runtime=LIGHT["runtime"],
     shell:
         "OMP_NUM_THREADS={threads} focus offline-record --env {wildcards.env} "
-        "--profile {params.profile} --out $(dirname {output}) > {log} 2>&1"
+        "--budget {params.budget} --out $(dirname {output}) > {log} 2>&1"
 
 
 if OFFLINE:
 
     rule segment:
-        """The dataset's masks from the profile's source, next to its episodes. Only the
+        """The dataset's masks from the configured source, next to its episodes. Only the
         summary is declared: a killed job keeps the episodes done, and a rerun goes on."""
         input:
             recording=f"{OFFLINE_DATASET}/recording.yaml",
@@ -64,7 +64,7 @@ if OFFLINE:
         output:
             offline_targets()[0],
         params:
-            profile=PROFILE,
+            budget=BUDGET,
             source=OFFLINE["source"],
         log:
             f"{RESULTS}/logs/offline/offline_{OFFLINE['source']}.log",
@@ -75,5 +75,5 @@ if OFFLINE:
             runtime=TRAIN["runtime"],
         shell:
             "OMP_NUM_THREADS={threads} focus offline --dataset $(dirname {input.recording}) "
-            "--source {params.source} --profile {params.profile} --out $(dirname {output}) "
+            "--source {params.source} --budget {params.budget} --out $(dirname {output}) "
             "> {log} 2>&1"

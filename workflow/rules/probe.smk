@@ -9,7 +9,7 @@ rule probe_data:
     output:
         f"{RESULTS}/probe/{{env}}/data/dataset.json",
     params:
-        profile=PROFILE,
+        budget=BUDGET,
     log:
         f"{RESULTS}/logs/probe/{{env}}_data.log",
     threads: LIGHT["threads"]
@@ -18,7 +18,7 @@ rule probe_data:
         runtime=LIGHT["runtime"],
     shell:
         "OMP_NUM_THREADS={threads} focus probe-data --env {wildcards.env} "
-        "--profile {params.profile} --out $(dirname {output}) > {log} 2>&1"
+        "--budget {params.budget} --out $(dirname {output}) > {log} 2>&1"
 
 
 rule probe:
@@ -35,7 +35,7 @@ rule probe:
         curves=f"{RESULTS}/probe/{{env}}/curves.png",
         grid=f"{RESULTS}/probe/{{env}}/grid.png",
     params:
-        profile=PROFILE,
+        budget=BUDGET,
     log:
         f"{RESULTS}/logs/probe/{{env}}.log",
     threads: TRAIN["threads"]
@@ -44,5 +44,5 @@ rule probe:
         mem_mb=TRAIN["mem_mb"],
         runtime=TRAIN["runtime"],
     shell:
-        "OMP_NUM_THREADS={threads} focus probe --env {wildcards.env} --profile {params.profile} "
+        "OMP_NUM_THREADS={threads} focus probe --env {wildcards.env} --budget {params.budget} "
         "--data $(dirname {input.data}) --out $(dirname {output.summary}) > {log} 2>&1"

@@ -1,8 +1,8 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
-description: A pipeline profile (config/config.yaml, config/paper.yaml, config/ci.yaml)
+description: A pipeline config (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [profile, scale, envs, agents, controls, seeds, dense, probe, offline, recon, env_notes, results, container, reports, resources]
+required: [budget, scale, envs, agents, controls, seeds, dense, probe, offline, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   # Names are checked by workflow/rules/common.smk against the package's own list
@@ -19,7 +19,7 @@ definitions:
       runtime: {type: integer, minimum: 1, description: minutes}
       threads: {type: integer, minimum: 1}
 properties:
-  profile: {type: string, enum: [quick, paper, ci], description: config/runs/<profile>.yaml}
+  budget: {type: string, enum: [quick, paper, ci], description: config/budgets/<budget>.yaml}
   scale: {type: string, minLength: 1}
   envs: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/env"}}
   agents: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
@@ -42,7 +42,7 @@ properties:
     type: [object, "null"]
     description: >-
       A recorded dataset to train world models on offline (focus segment, focus offline);
-      null: no offline job (every profile says, since --configfile merges over config.yaml)
+      null: no offline job (every pipeline config says, since --configfile merges over config.yaml)
     additionalProperties: false
     required: [dataset, source]
     properties:

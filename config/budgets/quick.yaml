@@ -1,5 +1,5 @@
 # Laptop-CPU scale: the whole protocol in miniature, `small` agents.
-profile: quick
+budget: quick
 agent_preset: small
 explore: {frames: 3000}
 adapt: {frames: 1000}

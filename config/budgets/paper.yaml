@@ -1,5 +1,5 @@
 # The paper's protocol (SPEC section 1).
-profile: paper
+budget: paper
 agent_preset: paper
 explore: {frames: 2000000}
 adapt: {frames: 100000}

@@ -1,5 +1,5 @@
 # Tiny runs for the pipeline and runtime tests (same code paths, a few hundred frames).
-profile: ci
+budget: ci
 agent_preset: small
 explore: {frames: 300}   # 6 episodes of 50 frames
 adapt: {frames: 100}
