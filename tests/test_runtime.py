@@ -216,7 +216,7 @@ def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(explore
     holds the evaluation started at its frame; the rerun evaluates it again, and every row
     of every CSV equals those of the uninterrupted run of the same seed."""
     run_dir = tmp_path / "run"
-    arguments = ["explore", "--env", "rs_lift", "--agent", "focus", "--profile", "ci"]
+    arguments = ["explore", "--env", "rs_lift", "--agent", "focus", "--budget", "ci"]
     arguments += ["--run-dir", str(run_dir)]
     assert _run(arguments, kill_at=("last.pt", 3)) == -signal.SIGKILL
     resumed_from = checkpoint.load_latest(run_dir / "checkpoints")

@@ -28,7 +28,7 @@ PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe t
 
 
 @dataclass(frozen=True)
-class StageBudget:
+class StageFrames:
     frames: PositiveInt
 
 
@@ -86,9 +86,9 @@ class OfflineConfig:
 class RunConfig:
     budget: str
     agent_preset: str
-    explore: StageBudget
-    adapt: StageBudget
-    dense: StageBudget
+    explore: StageFrames
+    adapt: StageFrames
+    dense: StageFrames
     seed_frames: NonNegativeInt  # uniform random actions first
     train_every: PositiveInt  # frames between updates
     eval_every: PositiveInt  # frames between evaluations

@@ -85,7 +85,7 @@ class Run:
             )
         check_rounds(self.cfg, self.env_cfg)
         self.dir = Path(spec.run_dir)
-        self.budget = getattr(self.cfg, spec.stage).frames
+        self.stage_frames = getattr(self.cfg, spec.stage).frames
         if spec.stage == "adapt" and spec.source is None:
             raise FocusError("focus adapt needs --from RUN_DIR, the exploration run to continue")
         self.source_fingerprint = self._check_source() if spec.stage == "adapt" else None
@@ -218,7 +218,7 @@ class Run:
             task=self.task,
             mode=ACTING_MODE[spec.stage],
             random_phase=spec.stage != "adapt",
-            budget=self.budget,
+            stage_frames=self.stage_frames,
             checkpoints=self.dir / "checkpoints",
             clocks=Clocks.of(self.cfg),
             eval_envs=eval_envs,

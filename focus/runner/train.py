@@ -84,7 +84,7 @@ class Session:
     task: str | None  # the sparse task whose reward is the stage's; None: the env's reward
     mode: Mode  # how the training episodes act
     random_phase: bool  # explore and dense start with `seed_frames` of random actions
-    budget: int  # frames
+    stage_frames: int  # the stage's budget of frames
     checkpoints: Path
     clocks: Clocks
     eval_envs: EnvBatch  # the training envs, or (overlap) envs of the evaluations' own
@@ -159,12 +159,12 @@ def train(s: Session, cfg: RunConfig) -> None:
     c = s.counters
     config = s.envs.config
     episode_frames = config.episode_steps * config.action_repeat
-    progress = Progress(s.label, s.budget, c.frames)
+    progress = Progress(s.label, s.stage_frames, c.frames)
     try:
         if s.pending_eval is not None:  # started before the checkpoint this run resumed
             _launch_eval(s)
-        while c.frames < s.budget:
-            n = min(s.envs.num, math.ceil((s.budget - c.frames) / episode_frames))
+        while c.frames < s.stage_frames:
+            n = min(s.envs.num, math.ceil((s.stage_frames - c.frames) / episode_frames))
             rows = _round(s, cfg, n)
             with s.timings("update"):
                 _collect(s, cfg)  # the round's last update, before evaluating and saving
@@ -174,7 +174,7 @@ def train(s: Session, cfg: RunConfig) -> None:
                     s.scalars.write("episode", row, row["frame"])
             if s.evaluator.done():
                 _finish_eval(s)
-            if s.clocks.eval(c.frames) or c.frames >= s.budget:
+            if s.clocks.eval(c.frames) or c.frames >= s.stage_frames:
                 _start_eval(s, cfg)
             _maybe_checkpoint(s, cfg)
             with s.timings("logging"):
@@ -409,7 +409,7 @@ def _maybe_checkpoint(s: Session, cfg: RunConfig) -> None:
         for m in cfg.milestones
         if m <= c.frames and not checkpoint.milestone_path(s.checkpoints, m).exists()
     ]
-    due = s.clocks.checkpoint(c.frames) > 0 or c.frames >= s.budget
+    due = s.clocks.checkpoint(c.frames) > 0 or c.frames >= s.stage_frames
     if not (due or reached):
         return
     if s.pending_eval is not None and s.pending_eval["frame"] < c.frames:
