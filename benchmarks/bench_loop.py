@@ -30,7 +30,6 @@ ones); a ManiSkill env whose assets are missing is skipped.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import tempfile
 import time
@@ -49,7 +48,7 @@ from focus.runner.config import check_rounds, load_run_config
 # torch and the runner are imported where they are used: the pool's spawned workers import
 # this module again, and should carry only what an env needs.
 
-PARTS = ("step", "act", "update", "replay", "eval", "checkpoint", "logging")
+PARTS = ("step", "act", "sample", "update", "replay", "eval", "checkpoint", "logging")
 
 
 def memory_mb(pid: int) -> tuple[float, float]:
@@ -180,9 +179,10 @@ def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
     return runs
 
 
-def paper_checkpoint_seconds(name: str, agent: str) -> tuple[float, float]:
-    """(seconds, MB) to save a checkpoint of a paper-size agent for env `name`: its state and
-    Adam's two moments per parameter (their size after the first update)."""
+def paper_checkpoint_seconds(name: str, agent: str) -> tuple[float, float, float]:
+    """(seconds to copy, seconds to save, MB) of a checkpoint of a paper-size agent for env
+    `name`: its state and Adam's two moments per parameter (their size after the first
+    update). The copy is what the loop waits for; a thread writes it meanwhile."""
     import torch
 
     from focus.agents import load_agent_config, make_agent
@@ -197,10 +197,13 @@ def paper_checkpoint_seconds(name: str, agent: str) -> tuple[float, float]:
     params = [p.detach() for m in modules for p in m.parameters()]
     state["moments"] = [torch.zeros_like(p) for p in params for _ in range(2)]
     size = sum(p.numel() * p.element_size() for p in params) * 3 / 2**20
+    start = time.perf_counter()
+    copied = checkpoint.detached(state)
+    t_copy = time.perf_counter() - start
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        checkpoint.save(Path(folder), state)
-        return time.perf_counter() - start, size
+        checkpoint.save(Path(folder), copied)
+        return t_copy, time.perf_counter() - start, size
 
 
 def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) -> None:
@@ -214,52 +217,69 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
     frames, num = paper.explore.frames, paper.envs.num
     updates = (frames - paper.seed_frames + repeat) // paper.train_every
     evals = frames // paper.eval_every
-    t_ckpt, ckpt_mb = paper_checkpoint_seconds(args.env, args.agent)
+    eval_num = min(num, paper.eval_episodes)  # the evaluations' own workers
+    t_copy, t_save, ckpt_mb = paper_checkpoint_seconds(args.env, args.agent)
     checkpoints = frames // paper.checkpoint_every + len(paper.milestones)
     pool = {run["num"]: run for run in runs if run["mode"] != "serial"}
     largest, serial = pool[max(pool)], runs[0]
 
-    def per_step(run: dict) -> tuple[float, float]:
-        """Seconds per step of its E envs: act, and bookkeeping (replay, logs) per env."""
+    def per_step(run: dict) -> tuple[float, float, float]:
+        """Seconds per step of its E envs: act; bookkeeping (replay, logs) per env; and
+        sampling a batch, per update."""
         parts, n = run["wall_seconds_by_part"], run["num"]
         steps = run["frames"] / (n * repeat)
         book = (parts.get("replay", 0.0) + parts.get("logging", 0.0)) / (steps * n)
-        return parts.get("act", 0.0) / steps, book
+        return parts.get("act", 0.0) / steps, book, parts.get("sample", 0.0) / run["updates"]
 
-    t_act, t_book = per_step(largest)
-    t_act_1, t_book_1 = per_step(serial)
+    t_act, t_book, t_sample = per_step(largest)
+    t_act_1, t_book_1, t_sample_1 = per_step(serial)
     # An evaluation step of the serial run, less the simulation: acting and bookkeeping.
     eval_episodes = serial["evaluations"] * load_run_config(args.budget).eval_episodes
     t_eval = serial["wall_seconds_by_part"]["eval"] / (eval_episodes * steps_per_episode)
     t_eval_rest = max(t_eval - envs[args.env][0], 0.0)
-    u = num * repeat / paper.train_every
+    u = num * repeat / paper.train_every  # updates per step of the E envs
+    round_frames = num * repeat * steps_per_episode
+    with_eval = round_frames / paper.eval_every  # share of rounds beside an evaluation
     print(
         f"\nPROJECTION (not a measurement): one paper exploration run of {args.agent}: "
         f"{frames} frames, {updates} updates at t_update = {args.t_update} s (given), "
-        f"{evals} evaluations of {paper.eval_episodes} episodes, {checkpoints} checkpoints; "
-        f"a node of {args.cores} cores, E = {num} (paper budget)."
+        f"{evals} evaluations of {paper.eval_episodes} episodes on {eval_num} workers of "
+        f"their own, {checkpoints} checkpoints; a node of {args.cores} cores, E = {num} "
+        f"(paper budget)."
     )
     print(
         f"  measured here: act {t_act * 1000:.1f} ms per step of E={largest['num']} "
         f"({args.preset} preset, {'cuda' if torch.cuda.is_available() else 'cpu'}), "
         f"{t_act_1 * 1000:.1f} ms serially; bookkeeping {t_book * 1000:.2f} ms per env step; "
-        f"an eval step {t_eval * 1000:.1f} ms on {args.env} ({t_eval_rest * 1000:.1f} ms "
-        f"besides simulation); a paper-size checkpoint ({ckpt_mb:.0f} MB) {t_ckpt:.2f} s"
+        f"sampling {t_sample * 1000:.1f} ms per batch; an eval step {t_eval * 1000:.1f} ms "
+        f"on {args.env} ({t_eval_rest * 1000:.1f} ms besides simulation); a paper-size "
+        f"checkpoint ({ckpt_mb:.0f} MB) copied in {t_copy:.2f} s, saved in {t_save:.2f} s"
     )
+    print(
+        "  model: with overlap the loop's thread acts, steps the envs and samples batches "
+        "while the learner's thread updates, at most one update ahead of the policy: a step "
+        "of E envs costs max(u * t_update, (u - 1)+ * t_update + act + simulation + "
+        "bookkeeping + u * sampling), u updates per step; evaluations run on their own "
+        "workers beside training (simulation slowed where workers outnumber cores - 1); "
+        "the loop waits only for each checkpoint's copy. Serially every part adds up."
+    )
+    cores = max(args.cores - 1, 1)  # one core for the learner
     for name, (t_sim, t_pool) in envs.items():
-        sim = t_sim * max(1.0, num / max(args.cores - 1, 1))  # one core for the learner
+
+        def step(workers: int, t_sim: float = t_sim, t_pool: float = t_pool) -> float:
+            sim = t_sim * max(1.0, workers / cores)
+            loop = t_act + sim + num * (t_book + t_pool) + u * t_sample
+            return max(u * args.t_update, max(u - 1.0, 0.0) * args.t_update + loop)
+
+        steps = frames / (num * repeat)
+        step_s = (1 - with_eval) * step(num) + with_eval * step(num + eval_num)
+        pool_s = steps * step_s + checkpoints * t_copy
         eval_step = t_sim + t_eval_rest
-        step = t_act + max(sim, u * args.t_update) + num * (t_book + t_pool)
-        pool_s = (
-            frames / (num * repeat) * step
-            + evals * math.ceil(paper.eval_episodes / num) * steps_per_episode * eval_step
-            + checkpoints * t_ckpt
-        )
         serial_s = (
             frames / repeat * (t_act_1 + t_sim + t_book_1)
-            + updates * args.t_update
+            + updates * (args.t_update + t_sample_1)
             + evals * paper.eval_episodes * steps_per_episode * eval_step
-            + checkpoints * t_ckpt
+            + checkpoints * (t_copy + t_save)
         )
         print(
             f"  {name}: one env {t_sim * 1000:.1f} ms per agent step, the pool "
@@ -268,8 +288,9 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
             f"{frames / repeat * t_sim / 3600:.1f} h + updates "
             f"{updates * args.t_update / 3600:.1f} h + the rest)\n"
             f"    pool E={num} with overlap: {pool_s / 3600:.2f} h (updates alone "
-            f"{updates * args.t_update / 3600:.2f} h; per step simulation {sim * 1000:.0f} ms "
-            f"vs updates {u * args.t_update * 1000:.0f} ms)"
+            f"{updates * args.t_update / 3600:.2f} h; per step the loop's thread "
+            f"{(step(num) - max(u - 1.0, 0.0) * args.t_update) * 1000:.0f} ms besides "
+            f"waiting, the learner {u * args.t_update * 1000:.0f} ms)"
         )
 
 

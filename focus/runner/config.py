@@ -38,7 +38,9 @@ class EnvsConfig:
 
     # Envs stepped in lockstep, one worker process each (a round is `num` episodes).
     num: Annotated[int, Bounds(low=1, high=256)]
-    overlap: bool  # updates run while the workers step; num 1 without overlap: no worker
+    # The learner, evaluations (on workers of their own) and checkpoint writes run on
+    # threads beside the loop; num 1 without overlap: the serial loop, no worker.
+    overlap: bool
 
 
 @dataclass(frozen=True)

@@ -237,7 +237,7 @@ def _round(s: Session, cfg: RunConfig, n: int) -> list[dict[str, Any]]:
                 c.trained_frames += repeat
         _train_due(s, cfg)
 
-    measured = ("act", "replay", "update", "logging")
+    measured = ("act", "replay", "sample", "update", "logging")
     before = sum(s.timings.seconds.get(part, 0.0) for part in measured)
     began = time.perf_counter()
     metrics = run_episodes(s.envs, seeds, act, on_step, work, s.overlap)
@@ -259,10 +259,11 @@ def _train_due(s: Session, cfg: RunConfig) -> None:
     if s.replay is None:
         return
     for _ in range(s.clocks.train(s.counters.trained_frames)):
-        with s.timings("update"):
+        with s.timings("sample"):
             batch = _sample(s)
-            if batch is None:
-                return
+        if batch is None:
+            return
+        with s.timings("update"):  # waiting for the learner, or (inline) the update itself
             _collect(s, cfg)
             s.learner.start(_learn, s, batch)
 
