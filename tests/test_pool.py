@@ -2,6 +2,7 @@
 
 import os
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,3 +71,24 @@ def test_worker_errors_come_back_with_their_traceback():
     finally:
         pool.close()
     assert processes_gone(pids)
+
+
+def test_a_worker_holds_its_env_and_no_more():
+    """An rs_lift worker loads no torch and, after stepping, holds under the issue's 0.5 GB of
+    anonymous memory (its own, however many processes share its libraries): 410 MB here,
+    630 MB before it freed robosuite's unused robot model and MuJoCo's compiler state."""
+    pool = EnvPool("rs_lift", 1, SHORT)
+    (pid,) = pool.pids
+    try:
+        pool.reset([0])
+        for _ in range(4):
+            pool.send(np.zeros((1, 4), np.float32))
+            pool.receive()
+        assert "libtorch" not in Path(f"/proc/{pid}/maps").read_text()
+        rollup = dict(
+            line.split()[:2]
+            for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines()[1:]
+        )
+        assert int(rollup["Anonymous:"]) / 1024 < 500
+    finally:
+        pool.close()

@@ -16,8 +16,10 @@ from focus.envs.assets import check_assets
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
 from focus.envs.config import FAUCET_TASK, YCB_TASK, EnvConfig, ManiSkillSim
 from focus.envs.faucet_reward import FaucetReward, min_distance, transform
+from focus.envs.gl import single_threaded_cpu_rasteriser
 from focus.envs.simlogs import quiet_logger
 
+single_threaded_cpu_rasteriser()
 quiet_logger("mani_skill ")  # sic: ManiSkill's logger name ends with a space
 _IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
 _MM_PER_M = 1000.0

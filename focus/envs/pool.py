@@ -106,7 +106,7 @@ class LocalEnvs:
 
 # A worker is one simulator on one core: its math libraries get one thread, and Mesa's CPU
 # rasterisers (llvmpipe, lavapipe) none of their own (0: draw in the calling thread; the same
-# images, and for ManiSkill on lavapipe 40% faster than its default threads at 64x64).
+# images, see `single_threaded_cpu_rasteriser`), even where this process sets other values.
 _ONE_THREAD = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 _ONE_THREAD["LP_NUM_THREADS"] = "0"
 
@@ -150,6 +150,7 @@ def _serve(
     env = None
     try:
         env = make_env(name, **overrides)
+        _return_freed_memory()
         images = {k: v[index] for k, v in _views(buffers, image_spaces(env.config), num).items()}
         conn.send(("ok", (env.observation_space, env.action_space, env.movable)))
         while True:
@@ -172,6 +173,13 @@ def _serve(
     finally:
         if env is not None:
             env.close()
+
+
+def _return_freed_memory() -> None:
+    """Hands the heap that building the env freed back to the system (glibc keeps it
+    otherwise): 100-200 MB a worker for robosuite and ManiSkill."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).malloc_trim(0)
 
 
 def _die_with_parent() -> None:

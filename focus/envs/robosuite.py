@@ -6,17 +6,20 @@ come from `MujocoRenderer`, once per agent step.
 
 from __future__ import annotations
 
+import ctypes
 from importlib.metadata import version
+from pathlib import Path
 
 import numpy as np
 
 from focus.envs.base import Frame, Images, ObjectState, SimBackend
 from focus.envs.config import EnvConfig, RobosuiteSim
-from focus.envs.gl import select_mujoco_gl
+from focus.envs.gl import select_mujoco_gl, single_threaded_cpu_rasteriser
 from focus.envs.simlogs import quiet_logger
 
 _GL_BACKEND = "egl"
 select_mujoco_gl(_GL_BACKEND)
+single_threaded_cpu_rasteriser()
 quiet_logger("robosuite_logs")
 
 import mujoco  # noqa: E402
@@ -28,6 +31,17 @@ from focus.envs.mujoco_render import MujocoRenderer  # noqa: E402
 
 _ARM = "right"
 _IDENTITY_QUAT_WXYZ = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def _release_build_memory(env: robosuite.environments.base.MujocoEnv) -> None:
+    """Frees what building `env` leaves behind and nothing reads again, ~180 MB for Lift:
+    the model robosuite compiles of each robot on its own (and never uses), and the compiler
+    state of the last XML model, which MuJoCo keeps for `mj_saveLastXML` (robosuite calls it
+    only to record demonstrations)."""
+    for robot in env.robots:
+        robot.robot_model.mujoco_model = None
+    (library,) = Path(mujoco.__file__).parent.glob("libmujoco.so.*")  # the one mujoco loaded
+    ctypes.CDLL(str(library)).mj_freeLastXML()
 
 
 class RobosuiteBackend(SimBackend):
@@ -52,6 +66,7 @@ class RobosuiteBackend(SimBackend):
             seed=sim.model_seed,
         )
         env = self._env
+        _release_build_memory(env)
         self._robot = env.robots[0]
         self._gripper = self._robot.gripper[_ARM]
         self._controller = self._robot.part_controllers[_ARM]
