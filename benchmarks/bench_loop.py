@@ -3,7 +3,7 @@ process, and a projection of one paper exploration run's wall time.
 
 1. The env pool alone (uniform actions, no learning): one env in this process, then the
    pool at E = 1, 2, ...; frames/s, speed-up over the one env, memory per worker (PSS and
-   private MB, from /proc).
+   private MB, from /proc) and the workers' CPU use (1.00: a worker never waits).
 2. The training loop (`focus explore` of --agent on --env, with --profile's schedule and
    --preset agents, --frames per run): the serial loop (envs {num: 1, overlap: false}, the
    loop as it was) and the pool with overlap at E = 1, 2, ...; end-to-end frames/s and
@@ -18,10 +18,12 @@ process, and a projection of one paper exploration run's wall time.
 
     python benchmarks/bench_loop.py [--env rs_lift] [--ms-env ms_banana] [--agent focus]
         [--preset small] [--profile quick] [--frames 2000] [--envs 1 2] [--cores 16]
-        [--t-update 0.1] [--repeats 1]
+        [--t-update 0.1] [--repeats 1] [--pool-only]
 
 With --repeats R every measurement is taken R times, the configurations interleaved (so a
 change in the machine's load hits all of them), and the median is shown.
+
+--pool-only measures part 1 alone.
 
 ManiSkill envs need assets (`focus assets download`, or MS_ASSET_DIR pointing at generated
 ones); a ManiSkill env whose assets are missing is skipped.
@@ -36,6 +38,7 @@ import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -61,22 +64,43 @@ def memory_mb(pid: int) -> tuple[float, float]:
     return values["Pss"], values["Private_Clean"] + values["Private_Dirty"]
 
 
-def random_rates(envs: EnvBatch, steps: int, rng: np.random.Generator) -> tuple[float, float]:
-    """Frames/s of whole episodes of uniform actions on all E envs, through the driver, and
-    this process's CPU seconds per env step (the pool's and driver's own cost)."""
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of process `pid` so far (all its threads)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class Rates(NamedTuple):
+    frames: float  # frames/s of all envs
+    parent: float  # this process's CPU seconds per env step (the pool's and driver's cost)
+    busy: float  # the workers' CPU use over the wall time, per worker (NaN in-process)
+
+
+def random_rates(envs: EnvBatch, steps: int) -> Rates:
+    """Whole episodes of uniform actions on all E envs, through the driver. Env i gets the
+    same seeds and actions in every batch and repeat, so batches differ only in how they
+    step (a ManiSkill step's cost depends on the robot's pose: 30-45 ms here)."""
     config = envs.config
     rounds = max(1, round(steps / config.episode_steps))
     envs.reset(list(range(envs.num)))  # warm-up: the first reset builds render state
+    rngs = [np.random.default_rng(i) for i in range(envs.num)]
 
     def act(obs: dict, infos: list) -> np.ndarray:
-        return rng.uniform(-1, 1, (envs.num, 4)).astype(np.float32)
+        return np.stack([rng.uniform(-1, 1, 4) for rng in rngs]).astype(np.float32)
 
+    pids = envs.pids if isinstance(envs, EnvPool) else []
+    workers = [cpu_seconds(pid) for pid in pids]
     start, cpu = time.perf_counter(), time.process_time()
     for r in range(rounds):
         run_episodes(envs, [r * envs.num + i for i in range(envs.num)], act)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    busy = sum(cpu_seconds(pid) for pid in pids) - sum(workers)
     env_steps = rounds * envs.num * config.episode_steps
-    return env_steps * config.action_repeat / wall, cpu / env_steps
+    return Rates(
+        env_steps * config.action_repeat / wall,
+        cpu / env_steps,
+        busy / (wall * len(pids)) if pids else math.nan,
+    )
 
 
 def median_index(values: list[float]) -> int:
@@ -89,7 +113,6 @@ def bench_pool(
     """Prints the pool-alone table of env `name` (the median of `repeats` interleaved
     measurements); returns one env's seconds per agent step in this process and this
     process's CPU seconds per env step with the largest pool."""
-    rng = np.random.default_rng(0)
     try:
         batches: dict[str, EnvBatch] = {"1 in-process": LocalEnvs([make_env(name)])}
     except MissingAssetsError:
@@ -98,10 +121,10 @@ def bench_pool(
     try:
         for num in counts:
             batches[f"pool E={num}"] = EnvPool(name, num)
-        measured: dict[str, list[tuple[float, float]]] = {label: [] for label in batches}
+        measured: dict[str, list[Rates]] = {label: [] for label in batches}
         for _ in range(repeats):  # interleaved, so that a change of load hits every batch
             for label, envs in batches.items():
-                measured[label].append(random_rates(envs, steps, rng))
+                measured[label].append(random_rates(envs, steps))
         memory = {
             label: [memory_mb(pid) for pid in envs.pids]
             for label, envs in batches.items()
@@ -112,20 +135,20 @@ def bench_pool(
             envs.close()
     rates = {}
     for label, values in measured.items():
-        rates[label] = values[median_index([rate for rate, _ in values])]
-    single = rates["1 in-process"][0]
+        rates[label] = values[median_index([r.frames for r in values])]
+    single = rates["1 in-process"].frames
     print(f"\n{name}, uniform actions, no learning ({steps} agent steps per env):")
     print(
         f"{'envs':<16} {'frames/s':>9} {'speed-up':>9} {'PSS MB/worker':>14} "
-        f"{'private MB':>11} {'parent CPU ms/env step':>23}"
+        f"{'private MB':>11} {'parent CPU ms/env step':>23} {'worker CPU use':>15}"
     )
-    for label, (rate, parent) in rates.items():
+    for label, (rate, parent, busy) in rates.items():
         row = f"{label:<16} {rate:>9.1f} {rate / single:>9.2f}"
         if label in memory:
             pss, private = (float(np.mean(c)) for c in zip(*memory[label], strict=True))
-            row += f" {pss:>14.0f} {private:>11.0f} {parent * 1000:>23.2f}"
+            row += f" {pss:>14.0f} {private:>11.0f} {parent * 1000:>23.2f} {busy:>15.2f}"
         print(row)
-    return load_env_config(name).action_repeat / single, rates[f"pool E={max(counts)}"][1]
+    return load_env_config(name).action_repeat / single, rates[f"pool E={max(counts)}"].parent
 
 
 def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
@@ -286,6 +309,7 @@ def main() -> None:
     parser.add_argument("--cores", type=int, default=16, help="cores of the projected node")
     parser.add_argument("--t-update", type=float, default=0.1, help="s per paper-size update")
     parser.add_argument("--repeats", type=int, default=1, help="interleaved repeats (median)")
+    parser.add_argument("--pool-only", action="store_true", help="the env pool table alone")
     args = parser.parse_args()
     counts = args.envs or list(range(1, (os.cpu_count() or 1) + 1))
     print(f"cores here: {os.cpu_count()}; load average {os.getloadavg()}")
@@ -293,6 +317,9 @@ def main() -> None:
     for name in (args.env, args.ms_env):
         if name and (rates := bench_pool(name, counts, args.pool_steps, args.repeats)):
             envs[name] = rates
+    if args.pool_only:
+        print(f"load average at the end {os.getloadavg()}")
+        return
     profile = load_run_config(args.profile)
     allowed = []
     for num in counts:
