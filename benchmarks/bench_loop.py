@@ -291,10 +291,13 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
     cores = max(args.cores - 1, 1)  # one core for the learner
     for name, (t_sim, t_pool) in envs.items():
 
-        def step(workers: int, t_sim: float = t_sim, t_pool: float = t_pool) -> float:
+        def loop(workers: int, t_sim: float = t_sim, t_pool: float = t_pool) -> float:
+            """The loop thread's own work per step: act, simulation, bookkeeping, sampling."""
             sim = t_sim * max(1.0, workers / cores)
-            loop = t_act + sim + num * (t_book + t_pool) + u * t_sample
-            return max(u * args.t_update, max(u - 1.0, 0.0) * args.t_update + loop)
+            return t_act + sim + num * (t_book + t_pool) + u * t_sample
+
+        def step(workers: int) -> float:
+            return max(u * args.t_update, max(u - 1.0, 0.0) * args.t_update + loop(workers))
 
         steps = frames / (num * repeat)
         step_s = (1 - with_eval) * step(num) + with_eval * step(num + eval_num)
@@ -313,9 +316,8 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
             f"{frames / repeat * t_sim / 3600:.1f} h + updates "
             f"{updates * args.t_update / 3600:.1f} h + the rest)\n"
             f"    pool E={num} with overlap: {pool_s / 3600:.2f} h (updates alone "
-            f"{updates * args.t_update / 3600:.2f} h; per step the loop's thread "
-            f"{(step(num) - max(u - 1.0, 0.0) * args.t_update) * 1000:.0f} ms besides "
-            f"waiting, the learner {u * args.t_update * 1000:.0f} ms)"
+            f"{updates * args.t_update / 3600:.2f} h; per step the loop's thread works "
+            f"{loop(num) * 1000:.0f} ms, the learner {u * args.t_update * 1000:.0f} ms)"
         )
 
 
