@@ -172,7 +172,7 @@ def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
             overrides = {
                 "explore": {"frames": args.frames},
                 "agent_preset": args.preset,
-                "envs": {"num": num, "overlap": overlap},
+                "envs": {"num": num, "overlap": overlap, "eval_workers": int(overlap)},
             }
             with tempfile.TemporaryDirectory() as run_dir:
                 spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.budget)

@@ -153,6 +153,10 @@ def test_env_counts_are_range_checked_and_rounds_must_divide_the_schedules():
             load_run_config("ci", {"envs": {"num": num}})
     with pytest.raises(ConfigError, match=r"'envs\.overlap' must be bool"):
         load_run_config("ci", {"envs": {"overlap": "yes"}})
+    with pytest.raises(ConfigError, match=r"'envs\.eval_workers' must be >= 0 and <= 256"):
+        load_run_config("ci", {"envs": {"eval_workers": -1}})
+    with pytest.raises(ConfigError, match=r"'envs\.eval_workers' needs envs\.overlap"):
+        load_run_config("ci", {"envs": {"overlap": False, "eval_workers": 1}})
     lift = load_env_config("rs_lift")  # 250-frame episodes
     for budget in ("ci", "quick", "paper"):
         config = load_run_config(budget)

@@ -7,6 +7,7 @@ import shutil
 import signal
 import subprocess
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -210,21 +211,25 @@ def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
     ]
 
 
-def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(explored, tmp_path):
-    """The ci budget's FOCUS run (E = 2; learner, evaluator and checkpoint writer on threads)
-    killed -9 inside its last checkpoint write: the checkpoint it resumes from (200 frames)
-    holds the evaluation started at its frame; the rerun evaluates it again, and every row
-    of every CSV equals those of the uninterrupted run of the same seed."""
+def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(tmp_path):
+    """The ci budget's FOCUS run (E = 2) with its evaluations on a worker of their own
+    (learner, evaluator and checkpoint writer on threads), killed -9 inside its last
+    checkpoint write: the checkpoint it resumes from (200 frames) holds the evaluation
+    started at its frame; the rerun evaluates it again, and every row of every CSV equals
+    those of an uninterrupted run of the same seed."""
+    whole = tmp_path / "whole"
+    spec = RunSpec("explore", "rs_lift", "focus", 0, whole, "ci")
+    run_stage(replace(spec, run_overrides={"envs": {"eval_workers": 1}}))
     run_dir = tmp_path / "run"
     arguments = ["explore", "--env", "rs_lift", "--agent", "focus", "--budget", "ci"]
-    arguments += ["--run-dir", str(run_dir)]
+    arguments += ["--run-dir", str(run_dir), "--set", "envs.eval_workers=1"]
     assert _run(arguments, kill_at=("last.pt", 3)) == -signal.SIGKILL
     resumed_from = checkpoint.load_latest(run_dir / "checkpoints")
     assert resumed_from["counters"]["frames"] == 200
     assert resumed_from["pending_eval"]["frame"] == 200
     assert _run(arguments) == 0
     for name in ("episodes.csv", "eval.csv", "train.csv"):
-        assert (run_dir / name).read_text() == (explored["focus"] / name).read_text(), name
+        assert (run_dir / name).read_text() == (whole / name).read_text(), name
 
 
 def _run(arguments: list[str], kill_at: tuple[str, int] | None = None) -> int:
@@ -247,8 +252,7 @@ def _children(pid: int) -> list[int]:
 
 
 def _workers(pid: int, timeout: float = 120) -> list[int]:
-    """The env worker processes of run `pid` (spawned multiprocessing children): the two of
-    its training envs, then the one of its evaluations."""
+    """The env worker processes of run `pid` (spawned multiprocessing children), in order."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         found = []
@@ -258,10 +262,10 @@ def _workers(pid: int, timeout: float = 120) -> list[int]:
                     found.append(kid)
             except OSError:
                 continue
-        if len(found) == 3:
-            return sorted(found)  # pids in the order the pools started them
+        if len(found) == 2:
+            return sorted(found)
         time.sleep(0.1)
-    raise AssertionError(f"run {pid} never had its 3 env workers")
+    raise AssertionError(f"run {pid} never had its 2 env workers")
 
 
 def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path):

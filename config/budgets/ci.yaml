@@ -13,7 +13,8 @@ checkpoint_every: 100
 log_every: 1
 replay_capacity: 10000
 keep_replay: true
-envs: {num: 2, overlap: true}   # two worker processes; rounds of 2 episodes (100 frames)
+envs: {num: 2, overlap: true, eval_workers: 0}   # two worker processes; rounds of 2 episodes (100 frames);
+# evaluations between rounds, on them (a worker of their own would cost each run a build)
 env_overrides: {episode_steps: 25}
 probe: {preset: small, train_episodes: 3, heldout_episodes: 2, episode_steps: 16,
         action_noise: 0.2, updates: 6, eval_every: 3, context: 4,

@@ -16,7 +16,7 @@ keep_replay: true
 # Ten worker processes, five more for the evaluations (a quarter of the time), the loop and
 # the learner fit a 16-core node; a round of 10 episodes (2500 frames) divides seed_frames,
 # eval_every, checkpoint_every and every milestone.
-envs: {num: 10, overlap: true}
+envs: {num: 10, overlap: true, eval_workers: 5}
 env_overrides: {}
 # World-model probe at the paper's model size (not in the paper: our evidence for its
 # reconstruction claim).

@@ -13,7 +13,8 @@ checkpoint_every: 500
 log_every: 5
 replay_capacity: 100000
 keep_replay: true
-envs: {num: 2, overlap: true}   # two worker processes; rounds of 2 episodes (500 frames)
+envs: {num: 2, overlap: true, eval_workers: 1}   # two worker processes; rounds of 2 episodes (500
+# frames); evaluations beside training on a worker of their own
 env_overrides: {}
 # World-model probe: scripted interaction episodes, FOCUS and Dreamer world models trained on
 # identical batches, scored on held-out episodes. A few minutes per env, to fit `make

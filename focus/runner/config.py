@@ -38,9 +38,12 @@ class EnvsConfig:
 
     # Envs stepped in lockstep, one worker process each (a round is `num` episodes).
     num: Annotated[int, Bounds(low=1, high=256)]
-    # The learner, evaluations (on workers of their own) and checkpoint writes run on
-    # threads beside the loop; num 1 without overlap: the serial loop, no worker.
+    # The learner and checkpoint writes run on threads beside the loop; num 1 without
+    # overlap: the serial loop, no worker.
     overlap: bool
+    # Workers of the evaluations' own, on which they run beside training (overlap only; up
+    # to eval_episodes are used); 0: evaluations run on the training envs, between rounds.
+    eval_workers: Annotated[int, Bounds(low=0, high=256)]
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,8 @@ def load_run_config(budget: str, overrides: dict[str, Any] | None = None) -> Run
         raise ConfigError(f"{path}: budget must be '{budget}'")
     if config.agent_preset not in PRESETS:
         raise ConfigError(f"config key 'agent_preset' must be one of {', '.join(PRESETS)}")
+    if config.envs.eval_workers and not config.envs.overlap:
+        raise ConfigError("config key 'envs.eval_workers' needs envs.overlap: true (or 0)")
     _validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")
     _validate_schedule("offline", config.offline, config.offline.window, "window")
     return config

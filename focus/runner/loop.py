@@ -153,8 +153,8 @@ class Run:
             try:
                 envs = self._open_envs(self.cfg.envs.num, opened)
                 eval_envs = envs
-                if self.cfg.envs.overlap and self.learns:
-                    eval_num = min(self.cfg.envs.num, self.cfg.eval_episodes)
+                if self.cfg.envs.eval_workers and self.learns:
+                    eval_num = min(self.cfg.envs.eval_workers, self.cfg.eval_episodes)
                     eval_envs = self._open_envs(eval_num, opened)
                 summary = self._run(envs, eval_envs)
             except EnvWorkerError as err:
@@ -170,8 +170,8 @@ class Run:
 
     def _open_envs(self, num: int, opened: list[EnvBatch]) -> EnvBatch:
         """`num` envs (added to `opened`): one in this process for the serial loop (`num:
-        1` without overlap), else a pool of worker processes. With overlap, evaluations
-        have a pool of their own, of up to `eval_episodes` workers."""
+        1` without overlap), else a pool of worker processes (evaluations may have one of
+        their own: `envs.eval_workers`)."""
         spec = self.spec
         if num == 1 and not self.cfg.envs.overlap:
             envs: EnvBatch = LocalEnvs([make_env(spec.env, **self.cfg.env_overrides)])

@@ -12,10 +12,11 @@ uniformly while fewer than `seed_frames` were collected, and one update is due p
 With `overlap`, three jobs run on threads of their own (`focus.runner.background`): the
 learner's update, while the envs step and the loop acts with a copy of the policy networks
 that takes the agent's weights as each update is handed over (the policy is one update
-behind the agent, never more); the evaluation, on envs of its own with a copy of the
-networks taken at its frame, while training goes on; and the checkpoint write, of a copy of
-the state. Every sample these draw comes from a generator of their own, seeded from the
-run's, so a run is reproducible. Without it each job runs at once, in order.
+behind the agent, never more); the evaluation, where `envs.eval_workers` gives it envs of
+its own, with a copy of the networks taken at its frame, while training goes on; and the
+checkpoint write, of a copy of the state. Every sample the copies draw comes from a
+generator of their own, seeded from the run's, so a run is reproducible. Without overlap
+each job runs at once, in order.
 """
 
 from __future__ import annotations
@@ -87,8 +88,8 @@ class Session:
     stage_frames: int  # the stage's budget of frames
     checkpoints: Path
     clocks: Clocks
-    eval_envs: EnvBatch  # the training envs, or (overlap) envs of the evaluations' own
-    overlap: bool  # the learner, evaluations and checkpoint writes run on threads
+    eval_envs: EnvBatch  # the training envs, or envs of the evaluations' own (`eval_workers`)
+    overlap: bool  # the learner, checkpoint writes and evaluations (own envs) on threads
     counters: Counters = field(default_factory=Counters)
     train_sums: dict[str, float] = field(default_factory=dict)
     train_count: int = 0
@@ -99,7 +100,7 @@ class Session:
     def __post_init__(self) -> None:
         threaded = self.overlap and isinstance(self.agent, Agent)
         self.learner = Background("learner", threaded)
-        self.evaluator = Background("evaluator", threaded)
+        self.evaluator = Background("evaluator", threaded and self.eval_envs is not self.envs)
         self.writer = Background("checkpoint-writer", self.overlap)
         # The networks the loop acts with, and those evaluations act with: the agent's own,
         # or copies while a thread updates the agent's; None for the random control.
@@ -109,7 +110,7 @@ class Session:
         if isinstance(self.agent, Agent):
             nets = self.agent.nets
             self.acting = nets.copy() if threaded else nets
-            self.eval_nets = nets.copy() if threaded else nets
+            self.eval_nets = nets.copy() if self.evaluator.threaded else nets
             if threaded:
                 seed = int(self.rng.integers(2**31 - 1))
                 self.acting_rng = torch.Generator(nets.device).manual_seed(seed)
@@ -334,6 +335,8 @@ def _start_eval(s: Session, cfg: RunConfig) -> None:
     torch_seed = int(s.rng.integers(2**31 - 1)) if s.evaluator.threaded else None
     s.pending_eval = {"frame": s.counters.frames, "seeds": seeds, "torch_seed": torch_seed}
     _launch_eval(s)
+    if not s.evaluator.threaded:
+        _finish_eval(s)  # done already, on the training envs: logged before the checkpoint
 
 
 def _launch_eval(s: Session) -> None:
