@@ -3,7 +3,10 @@
 `Agent.nets` holds the agent's own modules, so acting with it sees every update at once.
 `copy()` gives networks of their own that act while a learner thread updates the agent's
 (`focus.runner.train`), refreshed between updates by `copy_from`; with a `torch.Generator`
-of its own, the samples a copy draws do not depend on what the learner draws meanwhile.
+of its own, the samples a copy draws do not depend on what the learner draws meanwhile. On
+CUDA a copy runs on a stream of its own, so that acting does not queue behind the update
+kernels on the default stream; `copy_from` orders the copy after the updates before it and
+the updates after it before the next.
 """
 
 from __future__ import annotations
@@ -41,6 +44,10 @@ class ActingNets(nn.Module):
         self.std_range = task.cfg.min_std, task.cfg.max_std
         self.action_dim = action_dim
         self.amp_dtype = amp_dtype
+        self.stream: torch.cuda.Stream | None = None  # a copy's own, on CUDA
+
+    def _on_stream(self) -> contextlib.AbstractContextManager:
+        return contextlib.nullcontext() if self.stream is None else torch.cuda.stream(self.stream)
 
     @property
     def device(self) -> torch.device:
@@ -55,15 +62,23 @@ class ActingNets(nn.Module):
         """Networks of their own with these weights (no gradients kept)."""
         twin = copy.deepcopy(self)
         twin.requires_grad_(False)
+        if self.device.type == "cuda":
+            twin.stream = torch.cuda.Stream(self.device)
         return twin
 
     @torch.no_grad()
     def copy_from(self, source: ActingNets) -> None:
-        """Takes `source`'s current weights."""
-        for mine, theirs in zip(
-            self.state_dict().values(), source.state_dict().values(), strict=True
-        ):
-            mine.copy_(theirs)
+        """Takes `source`'s current weights (those its last queued update left)."""
+        updates = None if self.stream is None else torch.cuda.current_stream(self.device)
+        if self.stream is not None:
+            self.stream.wait_stream(updates)
+        with self._on_stream():
+            for mine, theirs in zip(
+                self.state_dict().values(), source.state_dict().values(), strict=True
+            ):
+                mine.copy_(theirs)
+        if self.stream is not None:
+            updates.wait_stream(self.stream)  # the next update writes after the copy read
 
     @torch.no_grad()
     def policy(
@@ -77,6 +92,16 @@ class ActingNets(nn.Module):
         explore: the exploration actor (the task actor for Dreamer), sampled; task: the task
         actor, sampled; eval: the task actor's mean. `generator` draws the samples (None:
         torch's global generator)."""
+        with self._on_stream():
+            return self._policy(obs, state, mode, generator)
+
+    def _policy(
+        self,
+        obs: dict[str, Any],
+        state: PolicyState,
+        mode: Mode,
+        generator: torch.Generator | None,
+    ) -> tuple[np.ndarray, PolicyState]:
         device = self.device
         data = {k: torch.as_tensor(obs[k], device=device) for k in OBS_KEYS}
         single = data["rgb"].ndim == 3
