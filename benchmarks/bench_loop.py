@@ -6,7 +6,8 @@ process, and a projection of one paper exploration run's wall time.
    private MB, from /proc) and the workers' CPU use (1.00: a worker never waits).
 2. The training loop (`focus explore` of --agent on --env, with --budget's schedule and
    --preset agents, --frames per run): the serial loop (envs {num: 1, overlap: false}, the
-   loop as it was) and the pool with overlap at E = 1, 2, ...; end-to-end frames/s and
+   loop as it was) and the pool with overlap at E = 1, 2, ... (evaluations on the budget's
+   `eval_workers`, at least one, of their own); end-to-end frames/s and
    updates/s over the run (start-up excluded), the same frames/s without the evaluations'
    time, the shares of its wall time, and the speed-ups over the serial loop.
 3. A PROJECTION, not a measurement: one exploration run of the paper budget on a node of
@@ -167,12 +168,14 @@ def bench_loop(args: argparse.Namespace, counts: list[int]) -> list[dict]:
     )
     modes = [("serial", 1, False)] + [("pool+overlap", num, True) for num in counts]
     measured: dict[tuple, list[dict]] = {mode: [] for mode in modes}
+    # With overlap, evaluations on workers of their own (the budget's count, at least one).
+    eval_workers = max(load_run_config(args.budget).envs.eval_workers, 1)
     for _ in range(args.repeats):
         for mode, num, overlap in modes:
             overrides = {
                 "explore": {"frames": args.frames},
                 "agent_preset": args.preset,
-                "envs": {"num": num, "overlap": overlap, "eval_workers": int(overlap)},
+                "envs": {"num": num, "overlap": overlap, "eval_workers": eval_workers * overlap},
             }
             with tempfile.TemporaryDirectory() as run_dir:
                 spec = RunSpec("explore", args.env, args.agent, 0, Path(run_dir), args.budget)
