@@ -87,12 +87,19 @@ def synthetic(tmp_path):
         1,
         [_episode(250, 0, 0, 3.0), _episode(500, 0, 0, 5.0)],
     )
+    # The offline world models' summary, of another kind, beside the training runs.
+    offline = results / "offline" / "colour"
+    offline.mkdir(parents=True)
+    summary = {"dataset": str(results / "recordings" / "rs_stack"), "source": "colour", "seed": 0}
+    (offline / "summary.json").write_text(json.dumps(summary | {"updates": 300}))
     return results, _scope(tmp_path, [0, 1]), tmp_path / "reports"
 
 
 def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     results, scope, out = synthetic
     stages.run_aggregate(results, scope, out)
+    runs = pd.read_csv(out / "data" / "runs.csv")
+    assert sorted(runs.stage) == ["dense", "dense", "explore", "explore", "explore"]
     t1 = pd.read_csv(out / "tables" / "table1_sparse_found.csv")
     cell = t1[(t1.agent == "focus") & (t1.column == "RedCube Push")].iloc[0]
     assert cell["mean"] == 3.0 and cell["std"] == pytest.approx(math.sqrt(2.0))

@@ -16,12 +16,19 @@ import pandas as pd
 from focus.analysis.published import TABLE2_METRICS
 
 RUN_KEYS = ["stage", "env", "task", "agent", "seed"]
+# The training stages, whose run directories are results/<stage>/...; other stages (the
+# offline world models, the probe) write summaries of another kind beside them.
+TRAINING_STAGES = ("explore", "adapt", "dense")
 
 
 def find_runs(results: Path) -> pd.DataFrame:
-    """One row per finished run (a `summary.json`): stage, env, task, agent, seed, path."""
+    """One row per finished training run (a `summary.json` under results/<stage>/): stage,
+    env, task, agent, seed, path."""
     rows = []
-    for summary in sorted(Path(results).glob("*/**/summary.json")):
+    found = [
+        p for stage in TRAINING_STAGES for p in (Path(results) / stage).glob("**/summary.json")
+    ]
+    for summary in sorted(found):
         info = json.loads(summary.read_text())
         rows.append(
             {
