@@ -79,9 +79,10 @@ class Rates(NamedTuple):
 
 
 def random_rates(envs: EnvBatch, steps: int) -> Rates:
-    """Whole episodes of uniform actions on all E envs, through the driver. Env i gets the
-    same seeds and actions in every batch and repeat, so batches differ only in how they
-    step (a ManiSkill step's cost depends on the robot's pose: 30-45 ms here)."""
+    """Whole episodes of uniform actions on all E envs, through the driver (its bookkeeping
+    while the envs step). Env i gets the same seeds and actions in every batch and repeat,
+    so batches differ only in how they step (a ManiSkill step's cost depends on the robot's
+    pose: 30-45 ms here)."""
     config = envs.config
     rounds = max(1, round(steps / config.episode_steps))
     envs.reset(list(range(envs.num)))  # warm-up: the first reset builds render state
@@ -94,7 +95,7 @@ def random_rates(envs: EnvBatch, steps: int) -> Rates:
     workers = [cpu_seconds(pid) for pid in pids]
     start, cpu = time.perf_counter(), time.process_time()
     for r in range(rounds):
-        run_episodes(envs, [r * envs.num + i for i in range(envs.num)], act)
+        run_episodes(envs, [r * envs.num + i for i in range(envs.num)], act, overlap=True)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     busy = sum(cpu_seconds(pid) for pid in pids) - sum(workers)
     env_steps = rounds * envs.num * config.episode_steps

@@ -5,6 +5,8 @@ the env check, the probe's recorder, the tests) is `run_episodes` with its own c
 `act` for the n actions, sends them, and hands every env's transition to `on_step`. Episodes
 of one batch end together (an `ObjectCentricEnv` episode always lasts `episode_steps`).
 `work`, once per step, runs while the envs step (`overlap`) or after `on_step` (serial).
+With `overlap` a step's bookkeeping (its metrics and `on_step`) also waits until the next
+actions are sent, and runs then, before `work`, while the envs step.
 """
 
 from __future__ import annotations
@@ -58,23 +60,34 @@ def run_episodes(
         metrics[i].reset(infos[i])
         if on_step is not None:
             on_step(Step(i, _row(obs, i), zero, 0.0, infos[i], first=True, last=False))
-    done = False
+
+    def record(step: tuple[Batch, np.ndarray, list[float], list[dict[str, Any]], bool]) -> None:
+        obs, actions, rewards, infos, done = step
+        for i in range(n):
+            metrics[i].step(infos[i])
+            if on_step is not None:
+                on_step(Step(i, _row(obs, i), actions[i], rewards[i], infos[i], False, done))
+
+    done, received = False, None
     while not done:
         actions = np.asarray(act(obs, infos))
         envs.send(actions)
-        if overlap and work is not None:
-            work()
+        if overlap:
+            if received is not None:
+                record(received)
+            if work is not None:
+                work()
         obs, rewards, ends, infos = envs.receive()
         done = all(ends)
         if any(ends) and not done:
             raise ValueError(f"episodes of one batch must end together; ended: {ends}")
-        for i in range(n):
-            metrics[i].step(infos[i])
-            if on_step is not None:
-                step = Step(i, _row(obs, i), actions[i], rewards[i], infos[i], False, done)
-                on_step(step)
-        if not overlap and work is not None:
-            work()
+        received = (obs, actions, rewards, infos, done)
+        if not overlap:
+            record(received)
+            if work is not None:
+                work()
+    if overlap:
+        record(received)
     return [m.row() for m in metrics]
 
 

@@ -399,7 +399,7 @@ def _eval_episodes(
     def on_step(step: Step) -> None:
         returns[step.worker] += _reward(s, step)
 
-    return run_episodes(s.eval_envs, seeds, act, on_step), returns
+    return run_episodes(s.eval_envs, seeds, act, on_step, overlap=s.overlap), returns
 
 
 def _maybe_checkpoint(s: Session, cfg: RunConfig) -> None:
