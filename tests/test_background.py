@@ -24,9 +24,10 @@ def test_a_job_hands_back_its_result_and_its_error(threaded):
     total, thread = job.result()
     assert total == 5 and thread.startswith("job") == threaded
     assert not job.pending and job.result() is None
-    job.start(lambda: 1 / 0)
-    with pytest.raises(ZeroDivisionError):
+    with pytest.raises(ZeroDivisionError):  # inline at once; threaded from result()
+        job.start(lambda: 1 / 0)
         job.result()
+    assert not job.pending
     job.close()
 
 

@@ -15,9 +15,11 @@ import torch
 from helpers import ROOT, focus_command, processes_gone
 
 from focus.agents.config import AGENT_NAMES, CONTROL
+from focus.envs import make_env
+from focus.envs.pool import LocalEnvs
 from focus.errors import ConfigError, FocusError
 from focus.runner import checkpoint
-from focus.runner.loop import RunSpec, run_stage
+from focus.runner.loop import Run, RunSpec, run_stage
 
 pytestmark = pytest.mark.slow
 AGENTS = list(AGENT_NAMES)
@@ -80,6 +82,25 @@ def test_adapt_continues_every_agent(explored, agent, tmp_path):
         run_stage(RunSpec("adapt", "rs_lift", agent, 0, run_dir, "ci", source=explored[agent]))
         == summary
     )
+
+
+def test_adapt_acts_with_the_explored_weights_from_its_first_step(explored, tmp_path):
+    """With overlap the loop acts with a copy of the policy networks: an adapt run's copy
+    holds the explored agent's weights before its first step, not the fresh agent's."""
+    spec = RunSpec("adapt", "rs_lift", "focus", 0, tmp_path, "ci", source=explored["focus"])
+    run = Run(spec)
+    envs = LocalEnvs([make_env("rs_lift", **run.cfg.env_overrides)])
+    try:
+        session = run._open_session(envs, envs)
+        acting = session.acting.state_dict()
+        assert session.acting is not session.agent.nets
+        saved = checkpoint.load_latest(explored["focus"] / "checkpoints")["agent"]["wm"]
+        for key, value in acting.items():
+            if key.startswith(("encoder.", "rssm.")):
+                assert torch.equal(value, saved[key]), key
+        session.close()
+    finally:
+        envs.close()
 
 
 @pytest.mark.parametrize("agent", ["focus", "dreamer"])

@@ -64,6 +64,7 @@ class ActingNets(nn.Module):
         twin.requires_grad_(False)
         if self.device.type == "cuda":
             twin.stream = torch.cuda.Stream(self.device)
+            twin.stream.wait_stream(torch.cuda.current_stream(self.device))  # the clone first
         return twin
 
     @torch.no_grad()

@@ -2,7 +2,8 @@
 
 A `Background` task runs its job on a thread of its own (`threaded`) or at once in the
 caller's thread, behind the same calls, so the training loop is one piece of code with or
-without overlap. A job's exception comes back from `result()`, in the loop's thread.
+without overlap. A threaded job's exception comes back from `result()`, in the loop's
+thread; an inline job's from `start()`.
 """
 
 from __future__ import annotations
@@ -24,12 +25,10 @@ class Background:
         """Starts `job(*args)`; the previous job's result must have been taken."""
         if self._job is not None:
             raise RuntimeError(f"{self.name}: a job is already pending")
-        if self._executor is None:
-            self._job = Future()
-            try:
-                self._job.set_result(self._timed(job, *args))
-            except Exception as err:  # handed back by result(), as from a thread
-                self._job.set_exception(err)
+        if self._executor is None:  # an error is raised here, at once, as before overlap
+            done: Future = Future()
+            done.set_result(self._timed(job, *args))
+            self._job = done
         else:
             self._job = self._executor.submit(self._timed, job, *args)
 

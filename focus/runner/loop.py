@@ -225,6 +225,7 @@ class Run:
             overlap=self.cfg.envs.overlap,
         )
         self._restore()
+        self.s.sync_nets()  # the copies that act take the restored or adapted weights
         return self.s
 
     # Checkpoints -------------------------------------------------------------------------

@@ -128,6 +128,9 @@ class Session:
         }
         if self.acting_rng is not None:
             state["acting_rng"] = self.acting_rng.get_state()
+        if torch.cuda.is_available():
+            state["cuda_rng"] = torch.cuda.get_rng_state_all()
+        state["train_sums"] = (dict(self.train_sums), self.train_count)  # of the next row
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -141,9 +144,19 @@ class Session:
         torch.set_rng_state(state["torch_rng"])
         if self.acting_rng is not None:
             self.acting_rng.set_state(state["acting_rng"])
-        if isinstance(self.agent, Agent) and self.acting is not self.agent.nets:
-            self.acting.copy_from(self.agent.nets)
-        self.pending_eval = state.get("pending_eval")
+        if "cuda_rng" in state and torch.cuda.is_available():
+            torch.cuda.set_rng_state_all(state["cuda_rng"])
+        sums, self.train_count = state["train_sums"]
+        self.train_sums = dict(sums)
+        self.pending_eval = state["pending_eval"]
+
+    def sync_nets(self) -> None:
+        """Gives the acting and evaluation copies the agent's weights (a run starts with
+        weights restored or adapted after the copies were made)."""
+        if isinstance(self.agent, Agent):
+            for nets in (self.acting, self.eval_nets):
+                if nets is not self.agent.nets:
+                    nets.copy_from(self.agent.nets)
 
     def background_seconds(self) -> dict[str, float]:
         """Seconds each background job was busy (on its thread, or inline)."""
