@@ -246,7 +246,7 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
     frames, num = paper.explore.frames, paper.envs.num
     updates = (frames - paper.seed_frames + repeat) // paper.train_every
     evals = frames // paper.eval_every
-    eval_num = min(num, paper.eval_episodes)  # the evaluations' own workers
+    eval_num = min(paper.envs.eval_workers, paper.eval_episodes)  # their own workers
     t_copy, t_save, ckpt_mb = paper_checkpoint_seconds(args.env, args.agent)
     checkpoints = frames // paper.checkpoint_every + len(paper.milestones)
     pool = {run["num"]: run for run in runs if run["mode"] != "serial"}

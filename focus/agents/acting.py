@@ -28,6 +28,13 @@ Mode = Literal["explore", "task", "eval"]
 PolicyState = tuple[State, torch.Tensor] | None
 
 
+def autocast(device: torch.device, dtype: torch.dtype | None) -> contextlib.AbstractContextManager:
+    """Mixed precision in `dtype` on `device`'s kind; None: full precision."""
+    if dtype is None:
+        return contextlib.nullcontext()
+    return torch.autocast(device.type, dtype=dtype)
+
+
 class ActingNets(nn.Module):
     def __init__(
         self,
@@ -53,11 +60,6 @@ class ActingNets(nn.Module):
     def device(self) -> torch.device:
         return self.encoder.depth_lo.device
 
-    def _autocast(self) -> contextlib.AbstractContextManager:
-        if self.amp_dtype is None:
-            return contextlib.nullcontext()
-        return torch.autocast(self.device.type, dtype=self.amp_dtype)
-
     def copy(self) -> ActingNets:
         """Networks of their own with these weights (no gradients kept)."""
         twin = copy.deepcopy(self)
@@ -70,16 +72,20 @@ class ActingNets(nn.Module):
     @torch.no_grad()
     def copy_from(self, source: ActingNets) -> None:
         """Takes `source`'s current weights (those its last queued update left)."""
-        updates = None if self.stream is None else torch.cuda.current_stream(self.device)
-        if self.stream is not None:
-            self.stream.wait_stream(updates)
-        with self._on_stream():
-            for mine, theirs in zip(
-                self.state_dict().values(), source.state_dict().values(), strict=True
-            ):
-                mine.copy_(theirs)
-        if self.stream is not None:
-            updates.wait_stream(self.stream)  # the next update writes after the copy read
+        if self.stream is None:
+            self._take(source)
+            return
+        updates = torch.cuda.current_stream(self.device)  # the learner's (the default)
+        self.stream.wait_stream(updates)
+        with torch.cuda.stream(self.stream):
+            self._take(source)
+        updates.wait_stream(self.stream)  # the next update writes after the copy read
+
+    def _take(self, source: ActingNets) -> None:
+        for mine, theirs in zip(
+            self.state_dict().values(), source.state_dict().values(), strict=True
+        ):
+            mine.copy_(theirs)
 
     @torch.no_grad()
     def policy(
@@ -116,7 +122,7 @@ class ActingNets(nn.Module):
         else:
             latent, prev_action = state
             is_first = torch.zeros(batch, device=device)
-        with self._autocast():
+        with autocast(self.device, self.amp_dtype):
             image = self.encoder.image(data["rgb"], data["depth"])
             embed = self.encoder(image, data["proprio"])
             latent, _ = self.rssm.obs_step(latent, prev_action, embed, is_first, True, generator)

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from focus.agents.acting import ActingNets, Mode, PolicyState
+from focus.agents.acting import ActingNets, Mode, PolicyState, autocast
 from focus.agents.actor_critic import ActorCritic, frozen
 from focus.agents.config import AgentConfig
 from focus.agents.exploration import EXPLORATIONS, Exploration
@@ -55,9 +55,7 @@ class Agent:
         self.updates = 0
 
     def autocast(self) -> contextlib.AbstractContextManager:
-        if self.amp_dtype is None:
-            return contextlib.nullcontext()
-        return torch.autocast(self.device.type, dtype=self.amp_dtype)
+        return autocast(self.device, self.amp_dtype)
 
     def _tensors(self, batch: dict[str, Any]) -> dict[str, torch.Tensor]:
         return {k: torch.as_tensor(v, device=self.device) for k, v in batch.items()}

@@ -158,13 +158,15 @@ class Session:
                 if nets is not self.agent.nets:
                     nets.copy_from(self.agent.nets)
 
+    def _jobs(self) -> tuple[Background, ...]:
+        return self.learner, self.evaluator, self.writer
+
     def background_seconds(self) -> dict[str, float]:
         """Seconds each background job was busy (on its thread, or inline)."""
-        jobs = (self.learner, self.evaluator, self.writer)
-        return {job.name: job.seconds for job in jobs}
+        return {job.name: job.seconds for job in self._jobs()}
 
     def close(self) -> None:
-        for job in (self.learner, self.evaluator, self.writer):
+        for job in self._jobs():
             job.close()
 
 
@@ -279,7 +281,7 @@ def _train_due(s: Session, cfg: RunConfig) -> None:
             return
         with s.timings("update"):  # waiting for the learner, or (inline) the update itself
             _collect(s, cfg)
-            s.learner.start(_learn, s, batch)
+            s.learner.start(_learn, s, batch, s.counters.frames)
 
 
 def _sample(s: Session) -> dict[str, np.ndarray] | None:
@@ -299,14 +301,13 @@ def _sample(s: Session) -> dict[str, np.ndarray] | None:
             f"non-finite {', '.join(bad)} in a batch sampled from {s.replay.directory} "
             f"at update {s.agent.updates}: an episode was recorded with bad values"
         )
-    batch["frame"] = np.asarray(s.counters.frames)  # where train.csv puts the update
     return batch
 
 
-def _learn(s: Session, batch: dict[str, np.ndarray]) -> tuple[dict[str, float], int]:
-    """One update (the learner's job): its values, and the frame it was due at."""
+def _learn(s: Session, batch: dict[str, np.ndarray], frame: int) -> tuple[dict[str, float], int]:
+    """One update (the learner's job): its values, and the frame it was due at (where
+    train.csv puts it)."""
     assert isinstance(s.agent, Agent)
-    frame = int(batch.pop("frame"))
     values = s.agent.update(batch)
     bad = [k for k, v in values.items() if not math.isfinite(v)]
     if bad:
@@ -356,7 +357,7 @@ def _launch_eval(s: Session) -> None:
     """Hands `s.pending_eval` to the evaluator, with the agent's current weights."""
     assert s.pending_eval is not None
     generator = None
-    if isinstance(s.agent, Agent) and s.eval_nets is not s.agent.nets:
+    if s.evaluator.threaded:  # its own copy of the networks, and generator
         s.eval_nets.copy_from(s.agent.nets)
         generator = torch.Generator(s.eval_nets.device)
         generator.manual_seed(s.pending_eval["torch_seed"])
