@@ -31,8 +31,9 @@ def _assert_same(a, b):
             np.testing.assert_array_equal(np.asarray(info_a[key]), np.asarray(info_b[key]), key)
 
 
-def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worker():
+def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worker(monkeypatch):
     rng = np.random.default_rng(0)
+    calls = []
     local = LocalEnvs([make_env("rs_lift", **SHORT) for _ in range(2)])
     pool = EnvPool("rs_lift", 2, SHORT)
     pids = pool.pids
@@ -45,9 +46,15 @@ def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worke
                 actions = rng.uniform(-1, 1, (2, 4)).astype(np.float32)
                 pool.send(actions)
                 local.send(actions)
-                got, expected = pool.receive(), local.receive()
+                # The caller's work runs once a core is free: with 1 core once both workers
+                # have answered, with 2 after the first, with 3 before either; always once.
+                monkeypatch.setattr("focus.envs.pool._cores", lambda t=t: 1 + t % 3)
+                got = pool.receive(lambda t=t: calls.append(("pool", t)))
+                expected = local.receive(lambda t=t: calls.append(("local", t)))
                 _assert_same(got, expected)
                 assert got.ends == [t == 3] * 2
+                assert calls[-2:] == [("pool", t), ("local", t)]
+        assert len(calls) == 16
         # A batch smaller than the pool addresses its first envs.
         obs, infos = pool.reset([5])
         assert obs["rgb"].shape == (1, 64, 64, 3) and len(infos) == 1
