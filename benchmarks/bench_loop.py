@@ -2,8 +2,11 @@
 process, and a projection of one paper exploration run's wall time.
 
 1. The env pool alone (uniform actions, no learning): one env in this process, then the
-   pool at E = 1, 2, ...; frames/s, speed-up over the one env, memory per worker (PSS and
-   private MB, from /proc) and the workers' CPU use (1.00: a worker never waits).
+   pool at E = 1, 2, ..., and for each E > 1 E free processes (one env each, stepping on
+   their own: what E envs can do on this machine without lockstep or a parent); frames/s,
+   speed-up over the one env (the median, and the range, of each repeat's ratio to the one
+   env measured just before it), memory per worker (PSS and private MB, from /proc) and the
+   workers' CPU use (1.00: a worker never waits).
 2. The training loop (`focus explore` of --agent on --env, with --budget's schedule and
    --preset agents, --frames per run): the serial loop (envs {num: 1, overlap: false}, the
    loop as it was) and the pool with overlap at E = 1, 2, ... (evaluations on the budget's
@@ -35,10 +38,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing as mp
 import os
 import tempfile
 import time
 from dataclasses import replace
+from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import NamedTuple
 
@@ -47,7 +52,7 @@ import numpy as np
 from focus.envs import make_env
 from focus.envs.config import load_env_config
 from focus.envs.driver import run_episodes
-from focus.envs.pool import EnvBatch, EnvPool, LocalEnvs
+from focus.envs.pool import EnvBatch, EnvPool, LocalEnvs, one_thread_each
 from focus.errors import ConfigError, MissingAssetsError
 from focus.runner.config import check_rounds, load_run_config
 
@@ -106,6 +111,64 @@ def random_rates(envs: EnvBatch, steps: int) -> Rates:
     )
 
 
+def _run_freely(name: str, seed: int, conn: Connection) -> None:
+    """A process of `FreeEnvs`: builds env `name`, then for each number of agent steps it
+    receives, steps that many with uniform actions and sends back the wall seconds."""
+    env = make_env(name)
+    env.reset(seed=seed)  # the first reset builds render state
+    rng = np.random.default_rng(seed)
+    conn.send("ready")
+    steps, episode = conn.recv(), env.config.episode_steps
+    while steps:
+        start = time.perf_counter()
+        for t in range(steps):
+            if t % episode == 0:
+                env.reset(seed=seed + t)
+            env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        conn.send(time.perf_counter() - start)
+        steps = conn.recv()
+    env.close()
+
+
+class FreeEnvs:
+    """E envs in E processes that step on their own, with no pool and no parent in the way:
+    the most E envs can do on this machine (they still share its cores, caches and memory
+    bandwidth), against which the lockstep pool is measured."""
+
+    def __init__(self, name: str, num: int) -> None:
+        context = mp.get_context("spawn")
+        self.num, self.config = num, load_env_config(name)
+        self._conns, self.pids, self._procs = [], [], []
+        for index in range(num):
+            parent, child = context.Pipe()
+            proc = context.Process(target=_run_freely, args=(name, index, child), daemon=True)
+            with one_thread_each():
+                proc.start()
+            child.close()
+            self._conns.append(parent)
+            self._procs.append(proc)
+            self.pids.append(proc.pid)
+        for conn in self._conns:
+            conn.recv()  # each has built its env (EOFError where one failed)
+
+    def rates(self, steps: int) -> Rates:
+        """All E envs step `steps` agent steps (whole episodes, as `random_rates`) at once;
+        their frames/s, summed."""
+        episode = self.config.episode_steps
+        steps = max(1, round(steps / episode)) * episode
+        for conn in self._conns:
+            conn.send(steps)
+        seconds = [conn.recv() for conn in self._conns]
+        frames = steps * self.config.action_repeat
+        return Rates(sum(frames / s for s in seconds), math.nan, math.nan)
+
+    def close(self) -> None:
+        for conn in self._conns:
+            conn.send(0)
+        for proc in self._procs:
+            proc.join()
+
+
 def median_index(values: list[float]) -> int:
     return int(np.argsort(values)[len(values) // 2])
 
@@ -117,17 +180,20 @@ def bench_pool(
     measurements); returns one env's seconds per agent step in this process and this
     process's CPU seconds per env step with the largest pool."""
     try:
-        batches: dict[str, EnvBatch] = {"1 in-process": LocalEnvs([make_env(name)])}
+        batches: dict[str, EnvBatch | FreeEnvs] = {"1 in-process": LocalEnvs([make_env(name)])}
     except MissingAssetsError:
         print(f"{name}: skipped, ManiSkill assets missing (focus assets download)")
         return None
     try:
         for num in counts:
             batches[f"pool E={num}"] = EnvPool(name, num)
+            if num > 1:
+                batches[f"{num} free processes"] = FreeEnvs(name, num)
         measured: dict[str, list[Rates]] = {label: [] for label in batches}
         for _ in range(repeats):  # interleaved, so that a change of load hits every batch
             for label, envs in batches.items():
-                measured[label].append(random_rates(envs, steps))
+                free = isinstance(envs, FreeEnvs)
+                measured[label].append(envs.rates(steps) if free else random_rates(envs, steps))
         memory = {
             label: [memory_mb(pid) for pid in envs.pids]
             for label, envs in batches.items()
@@ -140,13 +206,20 @@ def bench_pool(
     for label, values in measured.items():
         rates[label] = values[median_index([r.frames for r in values])]
     single = rates["1 in-process"].frames
+    # Each repeat's speed-up against the one env of the same repeat (measured just before).
+    singles = measured["1 in-process"]
+    ratios = {
+        label: [r.frames / one.frames for r, one in zip(values, singles, strict=True)]
+        for label, values in measured.items()
+    }
     print(f"\n{name}, uniform actions, no learning ({steps} agent steps per env):")
     print(
-        f"{'envs':<16} {'frames/s':>9} {'speed-up':>9} {'PSS MB/worker':>14} "
+        f"{'envs':<16} {'frames/s':>9} {'speed-up':>9} {'range':>11} {'PSS MB/worker':>14} "
         f"{'private MB':>11} {'parent CPU ms/env step':>23} {'worker CPU use':>15}"
     )
     for label, (rate, parent, busy) in rates.items():
-        row = f"{label:<16} {rate:>9.1f} {rate / single:>9.2f}"
+        spread = f"{min(ratios[label]):.2f}-{max(ratios[label]):.2f}"
+        row = f"{label:<16} {rate:>9.1f} {float(np.median(ratios[label])):>9.2f} {spread:>11}"
         if label in memory:
             pss, private = (float(np.mean(c)) for c in zip(*memory[label], strict=True))
             row += f" {pss:>14.0f} {private:>11.0f} {parent * 1000:>23.2f} {busy:>15.2f}"
@@ -333,7 +406,7 @@ def main() -> None:
     parser.add_argument("--preset", default="small")
     parser.add_argument("--budget", default="quick", help="the schedule (train ratio, evals)")
     parser.add_argument("--frames", type=int, default=2000, help="frames per loop run")
-    parser.add_argument("--pool-steps", type=int, default=250, help="agent steps per env")
+    parser.add_argument("--pool-steps", type=int, default=500, help="agent steps per env")
     parser.add_argument("--envs", type=int, nargs="+", help="E values (default 1..cores)")
     parser.add_argument("--cores", type=int, default=16, help="cores of the projected node")
     parser.add_argument("--t-update", type=float, default=0.1, help="s per paper-size update")

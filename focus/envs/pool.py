@@ -118,7 +118,7 @@ _ONE_THREAD["LP_NUM_THREADS"] = "0"
 
 
 @contextlib.contextmanager
-def _one_thread_each() -> Iterator[None]:
+def one_thread_each() -> Iterator[None]:
     """Workers started in this block run single-threaded (`_ONE_THREAD`): E workers with a
     thread per core each would oversubscribe the node."""
     saved = {name: os.environ.get(name) for name in _ONE_THREAD}
@@ -255,7 +255,7 @@ class EnvPool:
                     name=f"focus-env-{name}-{index}",
                     daemon=True,
                 )
-                with _one_thread_each():
+                with one_thread_each():
                     proc.start()
                 child.close()
                 self._conns.append(parent)
