@@ -37,9 +37,11 @@ ones); a ManiSkill env whose assets are missing is skipped.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import multiprocessing as mp
 import os
+import signal
 import tempfile
 import time
 from dataclasses import replace
@@ -52,8 +54,8 @@ import numpy as np
 from focus.envs import make_env
 from focus.envs.config import load_env_config
 from focus.envs.driver import run_episodes
-from focus.envs.pool import EnvBatch, EnvPool, LocalEnvs, one_thread_each
-from focus.errors import ConfigError, MissingAssetsError
+from focus.envs.pool import REPLY_TIMEOUT, EnvBatch, EnvPool, LocalEnvs, one_thread_each
+from focus.errors import ConfigError, EnvWorkerError, MissingAssetsError
 from focus.runner.config import check_rounds, load_run_config
 
 # torch and the runner are imported where they are used: the pool's spawned workers import
@@ -111,62 +113,79 @@ def random_rates(envs: EnvBatch, steps: int) -> Rates:
     )
 
 
-def _run_freely(name: str, seed: int, conn: Connection) -> None:
-    """A process of `FreeEnvs`: builds env `name`, then for each number of agent steps it
-    receives, steps that many with uniform actions and sends back the wall seconds."""
+def _run_freely(name: str, index: int, num: int, conn: Connection) -> None:
+    """Process `index` of a `FreeEnvs`: builds env `name`; then, for each number of episodes
+    it receives, runs them with the seeds and uniform actions `random_rates` gives env
+    `index`, and sends back when it started and ended (the monotonic clock is the machine's)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent closes us
     env = make_env(name)
-    env.reset(seed=seed)  # the first reset builds render state
-    rng = np.random.default_rng(seed)
+    env.reset(seed=index)  # the first reset builds render state
     conn.send("ready")
-    steps, episode = conn.recv(), env.config.episode_steps
-    while steps:
+    while episodes := conn.recv():
+        rng = np.random.default_rng(index)
         start = time.perf_counter()
-        for t in range(steps):
-            if t % episode == 0:
-                env.reset(seed=seed + t)
-            env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-        conn.send(time.perf_counter() - start)
-        steps = conn.recv()
+        for r in range(episodes):
+            env.reset(seed=r * num + index)
+            for _ in range(env.config.episode_steps):
+                env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        conn.send((start, time.perf_counter()))
     env.close()
 
 
 class FreeEnvs:
-    """E envs in E processes that step on their own, with no pool and no parent in the way:
-    the most E envs can do on this machine (they still share its cores, caches and memory
-    bandwidth), against which the lockstep pool is measured."""
+    """E envs in E processes that step on their own, with no pool, no lockstep and no parent
+    in the way: what E envs can do on this machine at all (they still share its cores,
+    caches and memory bandwidth), against which the lockstep pool is measured."""
 
     def __init__(self, name: str, num: int) -> None:
         context = mp.get_context("spawn")
         self.num, self.config = num, load_env_config(name)
-        self._conns, self.pids, self._procs = [], [], []
-        for index in range(num):
-            parent, child = context.Pipe()
-            proc = context.Process(target=_run_freely, args=(name, index, child), daemon=True)
-            with one_thread_each():
-                proc.start()
-            child.close()
-            self._conns.append(parent)
-            self._procs.append(proc)
-            self.pids.append(proc.pid)
-        for conn in self._conns:
-            conn.recv()  # each has built its env (EOFError where one failed)
+        self._conns: list[Connection] = []
+        self._procs: list[mp.process.BaseProcess] = []
+        try:
+            for index in range(num):
+                parent, child = context.Pipe()
+                proc = context.Process(
+                    target=_run_freely, args=(name, index, num, child), daemon=True
+                )
+                with one_thread_each():
+                    proc.start()
+                child.close()
+                self._conns.append(parent)
+                self._procs.append(proc)
+            self._replies()  # each has built its env
+        except BaseException:
+            self.close()
+            raise
+
+    def _replies(self) -> list:
+        replies = []
+        for index, conn in enumerate(self._conns):
+            if not conn.poll(REPLY_TIMEOUT):
+                raise EnvWorkerError(f"free env process {index} did not answer")
+            replies.append(conn.recv())  # EOFError where it died
+        return replies
 
     def rates(self, steps: int) -> Rates:
-        """All E envs step `steps` agent steps (whole episodes, as `random_rates`) at once;
-        their frames/s, summed."""
-        episode = self.config.episode_steps
-        steps = max(1, round(steps / episode)) * episode
+        """All E envs run `steps` agent steps (whole episodes, as `random_rates`) at once:
+        their frames over the time from the first start to the last end."""
+        episodes = max(1, round(steps / self.config.episode_steps))
         for conn in self._conns:
-            conn.send(steps)
-        seconds = [conn.recv() for conn in self._conns]
-        frames = steps * self.config.action_repeat
-        return Rates(sum(frames / s for s in seconds), math.nan, math.nan)
+            conn.send(episodes)
+        spans = self._replies()
+        frames = self.num * episodes * self.config.episode_steps * self.config.action_repeat
+        wall = max(end for _, end in spans) - min(start for start, _ in spans)
+        return Rates(frames / wall, math.nan, math.nan)
 
     def close(self) -> None:
         for conn in self._conns:
-            conn.send(0)
+            with contextlib.suppress(OSError):
+                conn.send(0)
         for proc in self._procs:
-            proc.join()
+            proc.join(timeout=10.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
 
 
 def median_index(values: list[float]) -> int:
@@ -187,8 +206,8 @@ def bench_pool(
     try:
         for num in counts:
             batches[f"pool E={num}"] = EnvPool(name, num)
-            if num > 1:
-                batches[f"{num} free processes"] = FreeEnvs(name, num)
+        if max(counts) > 1:  # the bound for the largest pool (more would double the memory)
+            batches[f"{max(counts)} free processes"] = FreeEnvs(name, max(counts))
         measured: dict[str, list[Rates]] = {label: [] for label in batches}
         for _ in range(repeats):  # interleaved, so that a change of load hits every batch
             for label, envs in batches.items():

@@ -245,7 +245,8 @@ class EnvPool:
         self._images = _views(buffers, spaces, num)
         self._conns: list[Connection] = []
         self._procs: list[mp.process.BaseProcess] = []
-        self._pending = 0
+        self._pending = 0  # workers the last command went to, until all their replies are read
+        self._replies: dict[int, Any] = {}  # the replies to it read so far
         try:
             for index in range(num):
                 parent, child = context.Pipe()
@@ -301,15 +302,16 @@ class EnvPool:
 
     def _gather(self, meanwhile: Callable[[], None] | None) -> list[Any]:
         """The replies to the last command, in env order, read as they come; `meanwhile`
-        runs once fewer workers than this process's cores are still stepping."""
-        pending, self._pending = self._pending, 0
-        replies: dict[int, Any] = {}
-        while len(replies) < pending:
-            if meanwhile is not None and pending - len(replies) < _cores():
+        runs once fewer workers than this process's cores are still stepping. Until all have
+        been read the command stays pending (should `meanwhile` raise, a later `receive`
+        reads the rest, and a new command is refused)."""
+        replies = self._replies
+        while len(replies) < self._pending:
+            if meanwhile is not None and self._pending - len(replies) < _cores():
                 meanwhile()
                 meanwhile = None
             ends: dict[Any, int] = {}
-            for index in range(pending):
+            for index in range(self._pending):
                 if index not in replies:
                     ends[self._conns[index]] = ends[self._procs[index].sentinel] = index
             ready = wait(list(ends), self._timeout)
@@ -323,6 +325,7 @@ class EnvPool:
                 replies[index] = self._read(index, self._conns[index] in ready)
         if meanwhile is not None:
             meanwhile()
+        self._replies, pending, self._pending = {}, self._pending, 0
         return [replies[i] for i in range(pending)]
 
     def _observations(self, proprios: list[np.ndarray]) -> Batch:
@@ -332,7 +335,7 @@ class EnvPool:
         return obs
 
     def _read(self, index: int, readable: bool) -> Any:
-        """Worker `index`'s reply, or the error it sent, or why it died (not `readable`)."""
+        """Worker `index`'s reply; raises the error it sent, or why it died (not `readable`)."""
         if readable:  # read what it sent even when it has exited since
             try:
                 status, payload = self._conns[index].recv()
@@ -374,4 +377,4 @@ class EnvPool:
                 proc.join()
         for conn in self._conns:
             conn.close()
-        self._conns, self._procs, self._pending = [], [], 0
+        self._conns, self._procs, self._pending, self._replies = [], [], 0, {}
