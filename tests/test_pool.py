@@ -31,8 +31,9 @@ def _assert_same(a, b):
             np.testing.assert_array_equal(np.asarray(info_a[key]), np.asarray(info_b[key]), key)
 
 
-def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worker():
+def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worker(monkeypatch):
     rng = np.random.default_rng(0)
+    calls = []
     local = LocalEnvs([make_env("rs_lift", **SHORT) for _ in range(2)])
     pool = EnvPool("rs_lift", 2, SHORT)
     pids = pool.pids
@@ -45,9 +46,30 @@ def test_pool_steps_exactly_like_envs_in_this_process_and_reports_a_killed_worke
                 actions = rng.uniform(-1, 1, (2, 4)).astype(np.float32)
                 pool.send(actions)
                 local.send(actions)
-                got, expected = pool.receive(), local.receive()
+                # The caller's work runs once a core is free: with 1 core once both workers
+                # have answered, with 2 after the first, with 3 before either; always once.
+                cores = 1 + t % 3
+                monkeypatch.setattr("focus.envs.pool._cores", lambda cores=cores: cores)
+                got = pool.receive(lambda t=t: calls.append(("pool", t, len(pool._replies))))
+                expected = local.receive(lambda t=t: calls.append(("local", t, 0)))
                 _assert_same(got, expected)
                 assert got.ends == [t == 3] * 2
+                (_, _, answered), last = calls[-2], calls[-1]
+                assert calls[-2][:2] == ("pool", t) and last == ("local", t, 0)
+                assert answered in {1: {2}, 2: {1, 2}, 3: {0}}[cores]
+        assert len(calls) == 16
+        # Work that fails once a worker has answered leaves the replies to a later receive.
+        monkeypatch.setattr("focus.envs.pool._cores", lambda: 2)
+        pool.reset([1, 2])
+        local.reset([1, 2])
+        actions = rng.uniform(-1, 1, (2, 4)).astype(np.float32)
+        pool.send(actions)
+        local.send(actions)
+        with pytest.raises(ZeroDivisionError):
+            pool.receive(lambda: 1 / 0)
+        with pytest.raises(AssertionError, match="still waiting"):
+            pool.reset([1, 2])
+        _assert_same(pool.receive(), local.receive())
         # A batch smaller than the pool addresses its first envs.
         obs, infos = pool.reset([5])
         assert obs["rgb"].shape == (1, 64, 64, 3) and len(infos) == 1

@@ -4,9 +4,9 @@ the env check, the probe's recorder, the tests) is `run_episodes` with its own c
 `run_episodes` runs one episode on each of n envs of a batch, in lockstep: each step it asks
 `act` for the n actions, sends them, and hands every env's transition to `on_step`. Episodes
 of one batch end together (an `ObjectCentricEnv` episode always lasts `episode_steps`).
-`work`, once per step, runs while the envs step (`overlap`) or after `on_step` (serial).
-With `overlap` a step's bookkeeping (its metrics and `on_step`) also waits until the next
-actions are sent, and runs then, before `work`, while the envs step.
+`work`, once per step, runs after `on_step`. Serially both run once the step has returned;
+with `overlap` they wait until the next actions are sent and run while the envs step, once a
+core is free (`EnvBatch.receive`).
 """
 
 from __future__ import annotations
@@ -68,24 +68,23 @@ def run_episodes(
             if on_step is not None:
                 on_step(Step(i, _row(obs, i), actions[i], rewards[i], infos[i], False, done))
 
+    def bookkeeping() -> None:
+        if received is not None:
+            record(received)
+        if work is not None:
+            work()
+
     done, received = False, None
     while not done:
         actions = np.asarray(act(obs, infos))
         envs.send(actions)
-        if overlap:
-            if received is not None:
-                record(received)
-            if work is not None:
-                work()
-        obs, rewards, ends, infos = envs.receive()
+        obs, rewards, ends, infos = envs.receive(bookkeeping if overlap else None)
         done = all(ends)
         if any(ends) and not done:
             raise ValueError(f"episodes of one batch must end together; ended: {ends}")
         received = (obs, actions, rewards, infos, done)
         if not overlap:
-            record(received)
-            if work is not None:
-                work()
+            bookkeeping()
     if overlap:
         record(received)
     return [m.row() for m in metrics]

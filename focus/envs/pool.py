@@ -3,8 +3,12 @@ processes that own one env each and write their images into shared memory (only 
 proprio vector, reward and info are pickled per step).
 
 Both take one action per env (`send`) and then return what the envs did (`receive`), so a
-caller can work while a pool's workers step. Observations come back batched, one array per
-key with row i for env i; `reset(seeds)` and `send(actions)` address envs 0..n-1, n <= E.
+caller can work while a pool's workers step: `receive(meanwhile)` runs `meanwhile` once, when
+a core is free (the pool: as soon as fewer of its workers are still stepping than this process
+has cores; on 2 cores with E = 2, once the first has answered, so that the caller's work does
+not slow a worker down while both step, and every step of a lockstep batch waits for its
+slowest worker). Observations come back batched, one array per key with row i for env i;
+`reset(seeds)` and `send(actions)` address envs 0..n-1, n <= E.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import signal
 import sys
 import time
 import traceback
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any, NamedTuple, Protocol
 
@@ -58,7 +62,7 @@ class EnvBatch(Protocol):
 
     def send(self, actions: np.ndarray) -> None: ...
 
-    def receive(self) -> Stepped: ...
+    def receive(self, meanwhile: Callable[[], None] | None = None) -> Stepped: ...
 
     def close(self) -> None: ...
 
@@ -87,9 +91,11 @@ class LocalEnvs:
     def send(self, actions: np.ndarray) -> None:
         self._actions = actions
 
-    def receive(self) -> Stepped:
+    def receive(self, meanwhile: Callable[[], None] | None = None) -> Stepped:
         actions = self._actions
         assert actions is not None, "receive() without send()"
+        if meanwhile is not None:
+            meanwhile()
         results = [env.step(a) for env, a in zip(self._envs[: len(actions)], actions, strict=True)]
         self._actions = None
         return Stepped(
@@ -125,6 +131,13 @@ def one_thread_each() -> Iterator[None]:
                 os.environ.pop(name)
             else:
                 os.environ[name] = value
+
+
+def _cores() -> int:
+    """The cores this process may run on (a batch job's share of the node)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def _views(buffers: Mapping[str, Any], spaces: Mapping[str, gym.spaces.Box], num: int) -> Batch:
@@ -232,7 +245,8 @@ class EnvPool:
         self._images = _views(buffers, spaces, num)
         self._conns: list[Connection] = []
         self._procs: list[mp.process.BaseProcess] = []
-        self._pending = 0
+        self._pending = 0  # workers the last command went to, until all their replies are read
+        self._replies: dict[int, Any] = {}  # the replies to it read so far
         try:
             for index in range(num):
                 parent, child = context.Pipe()
@@ -247,7 +261,8 @@ class EnvPool:
                 child.close()
                 self._conns.append(parent)
                 self._procs.append(proc)
-            specs = [self._reply(i) for i in range(num)]
+            self._pending = num  # each worker answers once its env is built
+            specs = self._gather(None)
         except BaseException:
             self.close()
             raise
@@ -259,14 +274,14 @@ class EnvPool:
 
     def reset(self, seeds: Sequence[int]) -> tuple[Batch, list[dict[str, Any]]]:
         self._command("reset", list(seeds))
-        replies = self._gather()
+        replies = self._gather(None)
         return self._observations([r[0] for r in replies]), [r[1] for r in replies]
 
     def send(self, actions: np.ndarray) -> None:
         self._command("step", list(actions))
 
-    def receive(self) -> Stepped:
-        replies = self._gather()
+    def receive(self, meanwhile: Callable[[], None] | None = None) -> Stepped:
+        replies = self._gather(meanwhile)
         return Stepped(
             self._observations([r[0] for r in replies]),
             [r[1] for r in replies],
@@ -285,10 +300,33 @@ class EnvPool:
                 raise EnvWorkerError(self._death(index)) from None
         self._pending = len(arguments)
 
-    def _gather(self) -> list[Any]:
-        """The replies to the last command, in env order."""
-        pending, self._pending = self._pending, 0
-        return [self._reply(i) for i in range(pending)]
+    def _gather(self, meanwhile: Callable[[], None] | None) -> list[Any]:
+        """The replies to the last command, in env order, read as they come; `meanwhile`
+        runs once fewer workers than this process's cores are still stepping. Until all have
+        been read the command stays pending (should `meanwhile` raise, a later `receive`
+        reads the rest, and a new command is refused)."""
+        replies = self._replies
+        while len(replies) < self._pending:
+            if meanwhile is not None and self._pending - len(replies) < _cores():
+                meanwhile()
+                meanwhile = None
+            ends: dict[Any, int] = {}
+            for index in range(self._pending):
+                if index not in replies:
+                    ends[self._conns[index]] = ends[self._procs[index].sentinel] = index
+            ready = wait(list(ends), self._timeout)
+            if not ready:
+                index = min(ends.values())
+                raise EnvWorkerError(
+                    f"env worker {index} ({self.name}, pid {self._procs[index].pid}) did not "
+                    f"answer within {self._timeout:.0f} s"
+                )
+            for index in sorted({ends[end] for end in ready}):
+                replies[index] = self._read(index, self._conns[index] in ready)
+        if meanwhile is not None:
+            meanwhile()
+        self._replies, pending, self._pending = {}, self._pending, 0
+        return [replies[i] for i in range(pending)]
 
     def _observations(self, proprios: list[np.ndarray]) -> Batch:
         n = len(proprios)
@@ -296,12 +334,11 @@ class EnvPool:
         obs["proprio"] = np.stack(proprios)
         return obs
 
-    def _reply(self, index: int) -> Any:
-        conn, proc = self._conns[index], self._procs[index]
-        ready = wait([conn, proc.sentinel], self._timeout)
-        if conn in ready:  # read what it sent even when it has exited since
+    def _read(self, index: int, readable: bool) -> Any:
+        """Worker `index`'s reply; raises the error it sent, or why it died (not `readable`)."""
+        if readable:  # read what it sent even when it has exited since
             try:
-                status, payload = conn.recv()
+                status, payload = self._conns[index].recv()
             except (EOFError, OSError):
                 raise EnvWorkerError(self._death(index)) from None
             if status == "ok":
@@ -310,11 +347,6 @@ class EnvPool:
             if error is not None:
                 raise error
             raise EnvWorkerError(f"env worker {index} ({self.name}) failed:\n{trace.rstrip()}")
-        if not ready:
-            raise EnvWorkerError(
-                f"env worker {index} ({self.name}, pid {proc.pid}) did not answer within "
-                f"{self._timeout:.0f} s"
-            )
         raise EnvWorkerError(self._death(index))
 
     def _death(self, index: int) -> str:
@@ -345,4 +377,4 @@ class EnvPool:
                 proc.join()
         for conn in self._conns:
             conn.close()
-        self._conns, self._procs, self._pending = [], [], 0
+        self._conns, self._procs, self._pending, self._replies = [], [], 0, {}
