@@ -309,6 +309,9 @@ def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path
                 cwd=ROOT,
                 env=env,
                 start_new_session=True,
+                # A shell's background job ignores SIGINT, and a child inherits that: the run
+                # gets the default handling a terminal's Ctrl-C finds.
+                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
             )
 
     def wait_for(episodes: int, process: subprocess.Popen) -> None:
