@@ -5,8 +5,9 @@ process, and a projection of one paper exploration run's wall time.
    pool at E = 1, 2, ..., and for each E > 1 E free processes (one env each, stepping on
    their own: what E envs can do on this machine without lockstep or a parent); frames/s,
    speed-up over the one env (the median, and the range, of each repeat's ratio to the one
-   env measured just before it), memory per worker (PSS and private MB, from /proc) and the
-   workers' CPU use (1.00: a worker never waits).
+   env of that repeat; the repeats run the batches in alternate order), memory per worker
+   (PSS and private MB, from /proc) and the workers' CPU use (1.00: a worker never sleeps;
+   its wait awake for its next command, `SPIN_SECONDS`, counts as use).
 2. The training loop (`focus explore` of --agent on --env, with --budget's schedule and
    --preset agents, --frames per run): the serial loop (envs {num: 1, overlap: false}, the
    loop as it was) and the pool with overlap at E = 1, 2, ... (evaluations on the budget's
@@ -209,8 +210,10 @@ def bench_pool(
         if max(counts) > 1:  # the bound for the largest pool (more would double the memory)
             batches[f"{max(counts)} free processes"] = FreeEnvs(name, max(counts))
         measured: dict[str, list[Rates]] = {label: [] for label in batches}
-        for _ in range(repeats):  # interleaved, so that a change of load hits every batch
-            for label, envs in batches.items():
+        # Interleaved, so that a change of load hits every batch, in alternate order, so that
+        # a steady drift of the machine's speed favours no batch over the repeats.
+        for repeat in range(repeats):
+            for label, envs in list(batches.items())[:: 1 if repeat % 2 == 0 else -1]:
                 free = isinstance(envs, FreeEnvs)
                 measured[label].append(envs.rates(steps) if free else random_rates(envs, steps))
         memory = {
@@ -225,7 +228,7 @@ def bench_pool(
     for label, values in measured.items():
         rates[label] = values[median_index([r.frames for r in values])]
     single = rates["1 in-process"].frames
-    # Each repeat's speed-up against the one env of the same repeat (measured just before).
+    # Each repeat's speed-up against the one env of the same repeat.
     singles = measured["1 in-process"]
     ratios = {
         label: [r.frames / one.frames for r, one in zip(values, singles, strict=True)]

@@ -2,6 +2,7 @@
 
 import os
 import signal
+import time
 from pathlib import Path
 
 import numpy as np
@@ -9,10 +10,17 @@ import pytest
 from helpers import processes_gone
 
 from focus.envs import make_env
-from focus.envs.pool import EnvPool, LocalEnvs
+from focus.envs.pool import SPIN_SECONDS, EnvPool, LocalEnvs
 from focus.errors import EnvWorkerError
 
 pytestmark = pytest.mark.slow
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 SHORT = {"episode_steps": 4}
 
 
@@ -98,7 +106,8 @@ def test_worker_errors_come_back_with_their_traceback():
 def test_a_worker_holds_its_env_and_no_more():
     """An rs_lift worker loads no torch and, after stepping, holds under the issue's 0.5 GB of
     anonymous memory (its own, however many processes share its libraries): 410 MB here,
-    630 MB before it freed robosuite's unused robot model and MuJoCo's compiler state."""
+    630 MB before it freed robosuite's unused robot model and MuJoCo's compiler state. Idle,
+    it stops waiting awake after its spin: an idle pool leaves the cores to others."""
     pool = EnvPool("rs_lift", 1, SHORT)
     (pid,) = pool.pids
     try:
@@ -106,6 +115,9 @@ def test_a_worker_holds_its_env_and_no_more():
         for _ in range(4):
             pool.send(np.zeros((1, 4), np.float32))
             pool.receive()
+        before = _cpu_seconds(pid)
+        time.sleep(0.5)
+        assert _cpu_seconds(pid) - before < SPIN_SECONDS + 0.05
         assert "libtorch" not in Path(f"/proc/{pid}/maps").read_text()
         rollup = dict(
             line.split()[:2]

@@ -9,6 +9,12 @@ has cores; on 2 cores with E = 2, once the first has answered, so that the calle
 not slow a worker down while both step, and every step of a lockstep batch waits for its
 slowest worker). Observations come back batched, one array per key with row i for env i;
 `reset(seeds)` and `send(actions)` address envs 0..n-1, n <= E.
+
+A worker that has answered waits for its next command awake for up to `SPIN_SECONDS`
+(yielding its core to anything else that is ready to run) before it sleeps, where the pool's
+workers are no more than this process's cores: after the few ms a step waits for its slowest
+env asleep, robosuite stepped 3-14% slower on a 2-core VM (the next step's CPU time), and
+awake it does not.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ Batch = dict[str, np.ndarray]
 REPLY_TIMEOUT = 600.0  # seconds a worker may take to build its env or answer a command
 _PR_SET_PDEATHSIG = 1  # prctl(2)
 _CLOSE_TIMEOUT = 10.0  # seconds the workers get to close their envs before they are killed
+SPIN_SECONDS = 0.005  # how long a worker waits awake for its next command (module docstring)
 
 
 class Stepped(NamedTuple):
@@ -147,6 +154,16 @@ def _views(buffers: Mapping[str, Any], spaces: Mapping[str, gym.spaces.Box], num
     }
 
 
+def _next_command(conn: Connection, spin: float) -> tuple[str, Any]:
+    """The parent's next command: for up to `spin` seconds polled, yielding the core between
+    polls, then read asleep."""
+    if spin > 0:
+        deadline = time.perf_counter() + spin
+        while not conn.poll(0) and time.perf_counter() < deadline:
+            os.sched_yield()
+    return conn.recv()
+
+
 def _serve(
     index: int,
     num: int,
@@ -154,9 +171,11 @@ def _serve(
     overrides: dict[str, Any],
     conn: Connection,
     buffers: dict[str, Any],
+    spin: float,
 ) -> None:
     """Worker `index` of `num`: builds env `name`, then answers reset/step/close commands
-    until closed or until the parent goes away (its end of the pipe closes)."""
+    (awake for `spin` seconds after each answer) until closed or until the parent goes away
+    (its end of the pipe closes)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the parent closes us
     _die_with_parent()
     faulthandler.enable()  # a simulator crash prints the Python stack to the run's stderr
@@ -167,7 +186,7 @@ def _serve(
         images = {k: v[index] for k, v in _views(buffers, image_spaces(env.config), num).items()}
         conn.send(("ok", (env.observation_space, env.action_space, env.movable)))
         while True:
-            command, argument = conn.recv()
+            command, argument = _next_command(conn, spin)
             if command == "close":
                 return
             if command == "reset":
@@ -238,6 +257,7 @@ class EnvPool:
         self.tasks = list(self.config.tasks)
         spaces = image_spaces(self.config)
         context = mp.get_context("spawn")
+        spin = SPIN_SECONDS if num <= _cores() else 0.0  # more would take turns on the cores
         buffers = {
             key: context.RawArray("B", num * int(np.prod(space.shape)) * space.dtype.itemsize)
             for key, space in spaces.items()
@@ -252,7 +272,7 @@ class EnvPool:
                 parent, child = context.Pipe()
                 proc = context.Process(
                     target=_serve,
-                    args=(index, num, name, overrides, child, buffers),
+                    args=(index, num, name, overrides, child, buffers, spin),
                     name=f"focus-env-{name}-{index}",
                     daemon=True,
                 )
