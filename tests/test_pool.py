@@ -117,7 +117,7 @@ def test_a_worker_holds_its_env_and_no_more():
             pool.receive()
         before = _cpu_seconds(pid)
         time.sleep(0.5)
-        assert _cpu_seconds(pid) - before < SPIN_SECONDS + 0.05
+        assert _cpu_seconds(pid) - before < SPIN_SECONDS + 0.05  # two 10 ms clock ticks, slack
         assert "libtorch" not in Path(f"/proc/{pid}/maps").read_text()
         rollup = dict(
             line.split()[:2]

@@ -10,11 +10,12 @@ not slow a worker down while both step, and every step of a lockstep batch waits
 slowest worker). Observations come back batched, one array per key with row i for env i;
 `reset(seeds)` and `send(actions)` address envs 0..n-1, n <= E.
 
-A worker that has answered waits for its next command awake for up to `SPIN_SECONDS`
-(yielding its core to anything else that is ready to run) before it sleeps, where the pool's
-workers are no more than this process's cores: after the few ms a step waits for its slowest
-env asleep, robosuite stepped 3-14% slower on a 2-core VM (the next step's CPU time), and
-awake it does not.
+A worker that has answered polls for its next command for up to `SPIN_SECONDS`, calling
+`sched_yield` between polls, before it sleeps, where the pool's workers are no more than this
+process's cores. The wait between two steps (for the slowest env of the batch, for the
+caller's acting) is a few ms; an env in a process that slept 4 ms between its steps used
+3-14% more CPU per step than back to back (robosuite, a 2-core VM), and the pool at E = 2
+stepped 3-9% faster with the spin than without (medians, in three of four runs side by side).
 """
 
 from __future__ import annotations
@@ -174,7 +175,7 @@ def _serve(
     spin: float,
 ) -> None:
     """Worker `index` of `num`: builds env `name`, then answers reset/step/close commands
-    (awake for `spin` seconds after each answer) until closed or until the parent goes away
+    (polling for up to `spin` seconds after each answer) until closed or until the parent goes away
     (its end of the pipe closes)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the parent closes us
     _die_with_parent()
@@ -257,7 +258,7 @@ class EnvPool:
         self.tasks = list(self.config.tasks)
         spaces = image_spaces(self.config)
         context = mp.get_context("spawn")
-        spin = SPIN_SECONDS if num <= _cores() else 0.0  # more would take turns on the cores
+        spin = SPIN_SECONDS if num <= _cores() else 0.0  # more would spin on each other's cores
         buffers = {
             key: context.RawArray("B", num * int(np.prod(space.shape)) * space.dtype.itemsize)
             for key, space in spaces.items()
