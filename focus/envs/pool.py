@@ -175,8 +175,8 @@ def _serve(
     spin: float,
 ) -> None:
     """Worker `index` of `num`: builds env `name`, then answers reset/step/close commands
-    (polling for up to `spin` seconds after each answer) until closed or until the parent goes away
-    (its end of the pipe closes)."""
+    (polling for up to `spin` seconds after each answer) until closed or until the parent
+    goes away (its end of the pipe closes)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group; the parent closes us
     _die_with_parent()
     faulthandler.enable()  # a simulator crash prints the Python stack to the run's stderr
