@@ -8,8 +8,11 @@ export PYOPENGL_PLATFORM ?= $(MUJOCO_GL)
 setup:
 	VENV=$(abspath $(VENV)) scripts/install.sh all
 
+# The suite on pytest-xdist workers, a module to a worker (its fixtures built once), as many as
+# the cores up to TEST_WORKERS; tests/conftest.py gives each worker its share of the threads.
+TEST_WORKERS ?= 4
 test: setup
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto --maxprocesses $(TEST_WORKERS) --dist loadscope
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -310,7 +310,7 @@ def paper_checkpoint_seconds(name: str, agent: str) -> tuple[float, float, float
     import torch
 
     from focus.agents import load_agent_config, make_agent
-    from focus.runner import checkpoint
+    from focus.files import checkpoint
 
     env = make_env(name)
     spaces = env.observation_space, env.action_space

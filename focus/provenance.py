@@ -1,10 +1,40 @@
-"""Which code produced an output: the `focus` package's location and its checkout's commit."""
+"""Which code produced an output: the `focus` package's location, its checkout's commit, and
+the digest of the code a stage runs (a run directory's fingerprint).
+
+Standard library only: the Snakefile imports `training_code` to declare the same code as inputs.
+"""
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
+# The modules the explore, adapt and dense stages run (relative to the package): an edit of
+# any of them makes a run directory stale. Analysis and the probe do not train these runs.
+TRAINING_CODE = (
+    "*.py",
+    "agents/*.py",
+    "data/*.py",
+    "envs/*.py",
+    "files/*.py",
+    "nets/*.py",
+    "runner/*.py",
+)
+
+
+def training_code(package: Path = PACKAGE, patterns: tuple[str, ...] = TRAINING_CODE) -> list[Path]:
+    """The source files of the training stages (or of `patterns`), sorted."""
+    return sorted(path for pattern in patterns for path in package.glob(pattern))
+
+
+def code_digest(package: Path = PACKAGE, patterns: tuple[str, ...] = TRAINING_CODE) -> str:
+    """sha256 over the training code's (or `patterns`') relative paths and contents."""
+    digest = hashlib.sha256()
+    for path in training_code(package, patterns):
+        digest.update(str(path.relative_to(package)).encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return digest.hexdigest()
 
 
 def _git_dir(start: Path) -> Path | None:

@@ -22,6 +22,11 @@ _ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    workers = os.environ.get("PYTEST_XDIST_WORKER_COUNT")
+    if workers:  # a pytest-xdist worker (make test): the workers share the cores, one each
+        threads = str(max(1, (os.cpu_count() or 1) // int(workers)))
+        os.environ.setdefault("OMP_NUM_THREADS", threads)  # read when torch is first imported
+        os.environ.setdefault("MKL_NUM_THREADS", threads)
     ms_assets.write_all(_ASSET_ROOT / "data")
     os.environ["MS_ASSET_DIR"] = str(_ASSET_ROOT)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -30,6 +35,17 @@ def pytest_configure(config: pytest.Config) -> None:
 
 def pytest_unconfigure(config: pytest.Config) -> None:
     shutil.rmtree(_ASSET_ROOT, ignore_errors=True)
+
+
+# `make test` runs the suite on pytest-xdist workers, each module whole on one worker, handed
+# out in collection order: the longest modules first (measured: the pipeline test alone takes
+# about 4 minutes), so that none of them starts last and runs on while the other workers idle.
+LONGEST_FIRST = ("test_workflow.py", "test_runtime.py", "test_agents.py", "test_reruns.py")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: order kept within
 
 
 @pytest.fixture(scope="session")

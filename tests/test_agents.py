@@ -120,15 +120,17 @@ def test_state_dict_round_trip(name):
 @pytest.mark.parametrize("name", AGENTS)
 def test_bf16_autocast_updates_learn_and_act(name):
     """The mixed-precision path that CUDA takes (bf16 autocast), run on the CPU: updates stay
-    finite and lower the world-model loss, and actions come back as float32."""
-    agent = _agent(name, objects=2, precision="bf16")
+    finite and lower the world-model loss, and actions come back as float32. bf16 is slow on
+    a CPU (FOCUS 1.6 s an update on one core), so the model learns at 10x its rate and for
+    15 updates: measured, bf16 FOCUS at 0.58 of its first loss, the others at 0.15; fp32
+    FOCUS 0.44, Dreamer 0.15."""
+    agent = _agent(name, objects=2, precision="bf16", model_opt={"lr": 3e-3})
     assert agent.amp_dtype == torch.bfloat16
     data = batch(4, 8, 2)
     first = agent.update(data)
-    for _ in range(49):
+    for _ in range(14):
         last = agent.update(data)
     assert all(math.isfinite(v) for v in last.values()), last
-    # fp32 on the same batch: FOCUS 0.63 of the first loss after 50 updates, the others 0.23.
     assert last["model_loss"] < 0.75 * first["model_loss"], (first, last)
     obs = {k: data[k][:, 0] for k in ("rgb", "depth", "segmentation", "proprio")}
     actions, _ = agent.policy(obs, None, "explore")

@@ -87,11 +87,11 @@ def test_offline_settings_are_range_checked(override, message):
 def test_recording_descriptions_are_checked(description, message, tmp_path):
     import yaml
 
-    from focus.offline.episodes import load_recording
+    from focus.masks.settings import load_with_sources
 
     (tmp_path / "recording.yaml").write_text(yaml.safe_dump({"objects": ["a", "b"], **description}))
     with pytest.raises(ConfigError, match=message):
-        load_recording(tmp_path)
+        load_with_sources(tmp_path)
 
 
 @pytest.mark.parametrize(

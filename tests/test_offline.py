@@ -54,7 +54,7 @@ def test_sam2_predictor_tracks_each_prompted_object_through_a_clip(tmp_path):
 
     from focus.masks.prompts import ObjectPrompt, Prompt
     from focus.masks.sam2_video import Sam2Error, Sam2Tracker, build_predictor
-    from focus.offline.episodes import Sam2Settings
+    from focus.masks.settings import Sam2Settings
 
     size = 256  # plumbing, not quality: a small input keeps the CPU test short
     torch.manual_seed(0)
@@ -84,9 +84,9 @@ def _rows(path):
 
 def test_offline_trains_scores_draws_and_resumes_after_kill(stack_recording, tmp_path):
     from focus.data import Replay
+    from focus.files import checkpoint
     from focus.offline.dataset import shift_keys
     from focus.probe.train import _digest
-    from focus.runner import checkpoint
     from focus.runner.config import load_run_config
 
     segment_dataset(stack_recording, "colour")

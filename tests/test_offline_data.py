@@ -12,7 +12,7 @@ import yaml
 
 from focus.cli import main
 from focus.errors import FocusError
-from focus.offline.episodes import RecordingError, load_recording, open_reader
+from focus.recordings.episodes import RecordingError, load_recording, open_reader
 
 H, W = 20, 24  # not square: the readers resize to any size
 
@@ -242,7 +242,7 @@ def test_import_is_all_or_nothing_and_cuts_windows(tmp_path):
 def test_colour_tracker_follows_an_object_through_an_occlusion():
     from focus.masks.colour import ColourTracker
     from focus.masks.prompts import ObjectPrompt, Prompt
-    from focus.offline.episodes import ColourSettings
+    from focus.masks.settings import ColourSettings
 
     frames = np.full((5, 30, 30, 3), 235, np.uint8)
     frames[:, 20:, :] = 90  # a grey robot part along the bottom

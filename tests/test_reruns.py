@@ -16,8 +16,8 @@ import yaml
 from helpers import focus_process
 
 from focus.cli import main
-from focus.runner import checkpoint
-from focus.runner.rundir import RunDirectory, RunDirError
+from focus.files import checkpoint
+from focus.files.rundir import RunDirectory, RunDirError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPLORE = ["explore", "--env", "rs_lift", "--budget", "ci"]
@@ -83,7 +83,7 @@ def test_a_second_writer_is_refused_naming_the_holder_and_the_lock_dies_with_it(
         [
             sys.executable,
             "-c",
-            "import sys, time; from focus.runner.rundir import RunDirectory\n"
+            "import sys, time; from focus.files.rundir import RunDirectory\n"
             f"with RunDirectory({str(run_dir)!r}):\n"
             "    print('held', flush=True); time.sleep(600)",
         ],

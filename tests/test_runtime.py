@@ -18,7 +18,7 @@ from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.envs import make_env
 from focus.envs.pool import LocalEnvs
 from focus.errors import ConfigError, FocusError
-from focus.runner import checkpoint
+from focus.files import checkpoint
 from focus.runner.loop import Run, RunSpec, run_stage
 
 pytestmark = pytest.mark.slow
@@ -162,11 +162,22 @@ def _rows(path: Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+# Counts, compared exactly; every other column is a float, compared within FLOAT_REL.
+EXACT = {"episode", "frame", "steps", "updates", "worker"}
+# Measured with benchmarks/float_spread.py on a 2-core AMD EPYC (AVX2), against the golden
+# files (written on another CPU): this machine as it is 1.8e-6 (image_loss); torch threads 1 or
+# 3, ATEN_CPU_CAPABILITY=default, MKL_ENABLE_INSTRUCTIONS=SSE4_2 the same; oneDNN limited to
+# SSE4.1 4.8e-5 (model_grad_norm). Behaviour changes: the model's lr +1% moves 1.6e-4 to
+# 4.6e-4 (every loss and the grad norm), kl_dyn -1% moves kl by 8.3e-3. Episodes and
+# evaluations were equal in every setting.
+FLOAT_REL = 1e-4
+
+
 def test_serial_loop_reproduces_the_loop_before_the_env_pool(tmp_path):
     """`envs: {num: 1, overlap: false}` is the loop as it was: the same episodes, updates,
     evaluations and train.csv as `tests/data/serial_explore/`, which the loop before the env
-    pool wrote for this command (commits affac27 and 038aecb, the same files). The tolerance
-    only allows for another CPU's rounding; on the machine that wrote them they are equal."""
+    pool wrote for this command (commits affac27 and 038aecb, the same files). Counts and rows
+    are exact; floats agree within `FLOAT_REL`, which allows for another CPU's rounding."""
     overrides = {"explore": {"frames": 150}, "train_every": 10}
     overrides["envs"] = {"num": 1, "overlap": False}
     run_stage(RunSpec("explore", "rs_lift", "dreamer", 0, tmp_path, "ci", run_overrides=overrides))
@@ -176,7 +187,11 @@ def test_serial_loop_reproduces_the_loop_before_the_env_pool(tmp_path):
             assert [row.pop("worker") for row in got] == [0.0] * len(expected)
         assert len(got) == len(expected) and got[0].keys() == expected[0].keys(), name
         for row, want in zip(got, expected, strict=True):
-            assert row == pytest.approx(want, rel=1e-6, abs=1e-9), name
+            exact = {k: v for k, v in row.items() if k in EXACT}
+            assert exact == {k: v for k, v in want.items() if k in EXACT}, name
+            floats = {k: v for k, v in row.items() if k not in EXACT}
+            want_floats = {k: v for k, v in want.items() if k not in EXACT}
+            assert floats == pytest.approx(want_floats, rel=FLOAT_REL, abs=1e-9), name
 
 
 def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):

@@ -21,7 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from focus.masks.prompts import ObjectPrompt, Prompt
-from focus.offline.episodes import ColourSettings
+from focus.masks.settings import ColourSettings
 
 _EIGHT = np.ones((3, 3), bool)
 

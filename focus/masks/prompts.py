@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from focus.offline.episodes import EpisodeInfo, Recording, RecordingError, listed
+from focus.recordings.episodes import EpisodeInfo, Recording, RecordingError, listed
 
 PROMPTS = "prompts.json"
 

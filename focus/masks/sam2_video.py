@@ -18,7 +18,7 @@ import numpy as np
 
 from focus.errors import FocusError
 from focus.masks.prompts import Prompt
-from focus.offline.episodes import Sam2Settings
+from focus.masks.settings import Sam2Settings
 
 _JPEG_QUALITY = 95
 

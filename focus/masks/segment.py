@@ -19,16 +19,15 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from focus.config import to_dict
 from focus.errors import ConfigError
+from focus.files.logs import Progress
+from focus.files.rundir import atomic_write
 from focus.masks.files import TRUTH_DIR, load_labels, mask_dir, save_labels
 from focus.masks.prompts import Prompt, load_prompts
-from focus.offline.episodes import Episode, Recording, RecordingError, load_recording, open_reader
+from focus.masks.settings import SourceSettings, load_with_sources
 from focus.probe.metrics import overlap
-from focus.runner.logging import Progress
-from focus.runner.rundir import atomic_write
+from focus.recordings.episodes import Episode, Recording, RecordingError, open_reader
 
-SOURCES = ("given", "colour", "sam2")
 SUMMARY = "masks.json"
 _SETTINGS = "settings.json"
 
@@ -39,29 +38,22 @@ class Tracker(Protocol):
         ...
 
 
-def source_settings(recording: Recording, source: str) -> dict[str, Any]:
-    if source not in SOURCES:
-        raise ConfigError(f"unknown mask source '{source}'; valid sources: {', '.join(SOURCES)}")
-    block = {"given": recording.masks, "colour": recording.colour, "sam2": recording.sam2}
-    return to_dict(block[source])
-
-
-def _tracker(recording: Recording, source: str) -> Tracker:
+def _tracker(sources: SourceSettings, source: str) -> Tracker:
     if source == "colour":
         from focus.masks.colour import ColourTracker
 
-        return ColourTracker(recording.colour)
+        return ColourTracker(sources.colour)
     from focus.masks.sam2_video import Sam2Tracker, build_predictor
 
-    return Sam2Tracker(build_predictor(recording.sam2))
+    return Sam2Tracker(build_predictor(sources.sam2))
 
 
 def segment_dataset(directory: Path, source: str) -> dict[str, Any]:
     """Masks of every episode of the dataset in `directory` from `source`; returns (and
     writes) the summary. Masks made with other settings are never mixed in: that is an
     error naming the folder to delete."""
-    recording = load_recording(directory)
-    settings = source_settings(recording, source)
+    recording, sources = load_with_sources(directory)
+    settings = sources.of(source)
     reader = open_reader(directory, recording, with_masks=source == "given")
     try:
         prompts = None if source == "given" else load_prompts(directory, recording, reader.episodes)
@@ -75,7 +67,7 @@ def segment_dataset(directory: Path, source: str) -> dict[str, Any]:
         for leftover in out.glob("*.tmp.npz"):
             leftover.unlink()
         todo = [name for name in reader.episodes if not (out / f"{name}.npz").exists()]
-        tracker = _tracker(recording, source) if todo and prompts is not None else None
+        tracker = _tracker(sources, source) if todo and prompts is not None else None
         kept = len(reader.episodes) - len(todo)
         progress = Progress(f"segment {source}", len(reader.episodes), kept, unit="episodes")
         began = time.monotonic()

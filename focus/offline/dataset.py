@@ -27,16 +27,16 @@ from focus import provenance
 from focus.data import Replay
 from focus.errors import FocusError
 from focus.masks.files import load_labels, mask_dir
-from focus.masks.segment import SUMMARY, source_settings
-from focus.offline.episodes import (
+from focus.masks.segment import SUMMARY
+from focus.masks.settings import load_with_sources
+from focus.probe.dataset import SPLITS
+from focus.recordings.episodes import (
     Episode,
     Reader,
     Recording,
-    load_recording,
     open_reader,
     resize_frames,
 )
-from focus.probe.dataset import SPLITS
 
 
 def shift_keys(objects: int) -> tuple[str, ...]:
@@ -111,8 +111,8 @@ def _import_split(
 def segmented_recording(directory: Path, source: str) -> Recording:
     """The description of a dataset whose `source` masks are all made; else an error
     saying what to run."""
-    recording = load_recording(directory)
-    source_settings(recording, source)  # a known source
+    recording, sources = load_with_sources(directory)
+    sources.of(source)  # a known source
     if not (mask_dir(directory, source) / SUMMARY).exists():
         raise FocusError(
             f"{directory} has no finished {source} masks: run "

@@ -23,12 +23,12 @@ from focus import provenance
 from focus.config import to_dict
 from focus.envs import make_env
 from focus.errors import FocusError
+from focus.files.rundir import atomic_write
 from focus.masks.files import TRUTH_DIR, save_labels
 from focus.masks.prompts import PROMPTS
-from focus.offline.episodes import DESCRIPTION
+from focus.offline.config import RecordConfig
 from focus.probe.dataset import SPLITS, scripted_episodes, split_rng
-from focus.runner.config import RecordConfig
-from focus.runner.rundir import atomic_write
+from focus.recordings.episodes import DESCRIPTION
 
 CAMERA = "agentview"
 PROPRIO_KEY = "robot0_proprio-state"  # robosuite's name for the concatenated proprio

@@ -20,22 +20,16 @@ import yaml
 
 from focus import provenance
 from focus.config import to_dict
+from focus.files.rundir import RunDirectory, atomic_write, config_digest
+from focus.offline.config import OfflineConfig
 from focus.offline.dataset import import_dataset, segmented_recording, shift_keys
 from focus.probe.dataset import load_split
 from focus.probe.figures import showcase, write_curves, write_grid
 from focus.probe.train import ProbeData, Schedule, Trained, frame_splits, train_world_models
-from focus.runner.config import OfflineConfig
-from focus.runner.rundir import (
-    TRAINING_CODE,
-    RunDirectory,
-    atomic_write,
-    code_digest,
-    config_digest,
-)
 
 MODEL_SIZE = 64  # the decoders' output size (focus.nets.layers.ConvDecoder)
 # The code an offline run's results depend on: the training code, the probe's, the masks'.
-CODE = (*TRAINING_CODE, "probe/*.py", "masks/*.py", "offline/*.py")
+CODE = (*provenance.TRAINING_CODE, "recordings/*.py", "probe/*.py", "masks/*.py", "offline/*.py")
 
 
 def run_offline(
@@ -49,7 +43,7 @@ def run_offline(
 ) -> dict[str, Any]:
     """Imports, trains for `offline.updates` (resuming), scores and draws; returns the
     summary. The run directory is locked and fingerprinted like a training stage's
-    (`focus.runner.rundir`): a finished run is left as it is, another configuration or code
+    (`focus.files.rundir`): a finished run is left as it is, another configuration or code
     moves the old one aside."""
     resolved = {
         "dataset": str(dataset.resolve()),
@@ -60,7 +54,7 @@ def run_offline(
         "agent_overrides": agent_overrides or {},
     }
     segmented_recording(dataset, source)  # before anything is written
-    fingerprint = {"config": config_digest(resolved), "code": code_digest(patterns=CODE)}
+    fingerprint = {"config": config_digest(resolved), "code": provenance.code_digest(patterns=CODE)}
     with RunDirectory(out) as run_dir:
         if run_dir.claim(fingerprint) == "finished":
             return run_dir.summary()

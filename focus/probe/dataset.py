@@ -26,8 +26,8 @@ from focus.envs.driver import Step, run_episode
 from focus.envs.metrics import rotation_angle
 from focus.envs.scripted import GraspLift, Push, Reach
 from focus.errors import FocusError
-from focus.runner.config import ProbeConfig
-from focus.runner.rundir import atomic_write
+from focus.files.rundir import atomic_write
+from focus.probe.config import ProbeConfig
 
 SPLITS = ("train", "heldout")
 MOVABLE_KINDS = ("lift", "push_far", "push_close", "push_left", "push_right", "reach", "random")

@@ -27,12 +27,12 @@ from focus.agents.world_model import BATCH_KEYS
 from focus.config import to_dict
 from focus.data import Replay
 from focus.errors import FocusError
+from focus.files import checkpoint
+from focus.files.logs import CsvLog, Progress
 from focus.probe import metrics as pm
+from focus.probe.config import PROBE_MODELS as MODELS
+from focus.probe.config import ProbeConfig
 from focus.probe.dataset import load_split, motion_keys
-from focus.runner import checkpoint
-from focus.runner.config import PROBE_MODELS as MODELS
-from focus.runner.config import ProbeConfig
-from focus.runner.logging import CsvLog, Progress
 
 
 @dataclass

@@ -10,21 +10,20 @@ from focus.config import (
     CONFIG_DIR,
     Bounds,
     NonNegativeInt,
-    PositiveFloat,
     PositiveInt,
-    UnitFloat,
     build,
     merge,
     read_yaml,
 )
 from focus.errors import ConfigError
+from focus.offline.config import OfflineConfig
+from focus.probe.config import ProbeConfig, validate_schedule
 
 if TYPE_CHECKING:  # importing focus.envs would import the simulators' gymnasium: the
     # orchestrator's environment (Snakemake imports this module) has none
     from focus.envs.config import EnvConfig
 
 BUDGETS_DIR = CONFIG_DIR / "budgets"
-PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe trains
 
 
 @dataclass(frozen=True)
@@ -45,46 +44,13 @@ class EnvsConfig:
     # to eval_episodes are used); 0: evaluations run on the training envs, between rounds.
     eval_workers: Annotated[int, Bounds(low=0, high=256)]
 
-
-@dataclass(frozen=True)
-class ProbeConfig:
-    """The world-model probe (`focus probe-data`, `focus probe`)."""
-
-    preset: str  # agent size preset of the probed world models
-    train_episodes: PositiveInt  # scripted interaction episodes the models train on
-    heldout_episodes: PositiveInt  # episodes only evaluated on
-    episode_steps: Annotated[int, Bounds(low=2)]  # agent steps per recorded episode
-    action_noise: UnitFloat  # std of the Gaussian noise added to the scripted actions
-    updates: PositiveInt  # world-model updates per model
-    eval_every: PositiveInt  # updates between evaluations on the held-out episodes
-    context: PositiveInt  # observed frames before an open-loop prediction
-    moved_distance: PositiveFloat  # metres from the episode's start pose: a "moved" frame
-    moved_angle: PositiveFloat  # radians from the episode's start pose: a "moved" frame
-
-
-@dataclass(frozen=True)
-class RecordConfig:
-    """The recorder of a simulated robot dataset (`focus offline-record`)."""
-
-    train_episodes: PositiveInt  # scripted interaction episodes, then the held-out ones
-    heldout_episodes: PositiveInt
-    episode_steps: Annotated[int, Bounds(low=2)]  # frames per recorded episode
-    image_size: Annotated[int, Bounds(low=16)]  # pixels of the recorded frames
-    action_noise: UnitFloat  # std of the Gaussian noise added to the scripted actions
-
-
-@dataclass(frozen=True)
-class OfflineConfig:
-    """World models trained on a recorded dataset with masks (`focus offline`)."""
-
-    preset: str  # agent size preset of both world models
-    updates: PositiveInt  # world-model updates per model
-    eval_every: PositiveInt  # updates between evaluations on the held-out episodes
-    checkpoint_every: PositiveInt  # updates between checkpoints (resume)
-    context: PositiveInt  # observed frames before an open-loop prediction
-    window: Annotated[int, Bounds(low=2)]  # frames per imported sequence (episodes are cut)
-    moved_pixels: PositiveFloat  # mask centroid shift (64x64 pixels) of a "moved" frame
-    record: RecordConfig
+    def cores(self) -> int:
+        """The cores a training job keeps busy (its Snakemake `threads`): one process for the
+        serial loop; else the env workers, the evaluation workers, the loop and, with
+        overlap, the learner thread."""
+        if self.num == 1 and not self.overlap:
+            return 1
+        return self.num + self.eval_workers + 1 + int(self.overlap)
 
 
 @dataclass(frozen=True)
@@ -124,8 +90,8 @@ def load_run_config(budget: str, overrides: dict[str, Any] | None = None) -> Run
         raise ConfigError(f"config key 'agent_preset' must be one of {', '.join(PRESETS)}")
     if config.envs.eval_workers and not config.envs.overlap:
         raise ConfigError("config key 'envs.eval_workers' needs envs.overlap: true (or 0)")
-    _validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")
-    _validate_schedule("offline", config.offline, config.offline.window, "window")
+    validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")
+    validate_schedule("offline", config.offline, config.offline.window, "window")
     return config
 
 
@@ -148,18 +114,3 @@ def check_rounds(config: RunConfig, env: EnvConfig) -> None:
                 f"{unit} frames ({'an agent step' if unit == step else 'a round'} of {num} "
                 "envs); choose envs.num so that it is"
             )
-
-
-def _validate_schedule(
-    block: str, schedule: ProbeConfig | OfflineConfig, steps: int, steps_key: str
-) -> None:
-    """What the probe's and the offline block share: an open-loop context inside the
-    episode (or window) of `steps`, evaluations within the budget, a known preset."""
-
-    def need(cond: bool, message: str) -> None:
-        if not cond:
-            raise ConfigError(f"{block}.{message}")
-
-    need(schedule.context < steps, f"context must lie in 1..{steps_key}-1")
-    need(schedule.eval_every <= schedule.updates, "eval_every must not exceed updates")
-    need(schedule.preset in PRESETS, f"preset must be one of {', '.join(PRESETS)}")

@@ -1,7 +1,7 @@
 """The interaction loop of the explore, adapt and dense stages.
 
 A run directory is the unit of work, written by one process at a time and fingerprinted by
-the resolved config and the training code (`focus.runner.rundir`). The same command on the
+the resolved config and the training code (`focus.files.rundir`). The same command on the
 same directory resumes from its last checkpoint (taken at the end of a round of episodes)
 and reuses a finished run; another config or code moves the old contents aside and starts
 afresh. Frames are the unit of every budget. The explore stage also runs the `random`
@@ -31,18 +31,17 @@ from focus.envs import make_env
 from focus.envs.config import EnvConfig, load_env_config
 from focus.envs.pool import EnvBatch, EnvPool, LocalEnvs
 from focus.errors import ConfigError, EnvWorkerError, FocusError
-from focus.runner import checkpoint
-from focus.runner.config import RunConfig, check_rounds, load_run_config
-from focus.runner.logging import CsvLog, Scalars
-from focus.runner.rundir import (
+from focus.files import checkpoint
+from focus.files.logs import CsvLog, Scalars
+from focus.files.rundir import (
     FINGERPRINT,
     SUMMARY,
     RunDirectory,
     atomic_write,
-    code_digest,
     config_digest,
     read_json,
 )
+from focus.runner.config import RunConfig, check_rounds, load_run_config
 from focus.runner.train import Clocks, Session, reward_key, train
 
 Stage = Literal["explore", "adapt", "dense"]
@@ -140,7 +139,7 @@ class Run:
         }
 
     def fingerprint(self) -> dict[str, str]:
-        return {"config": config_digest(self.resolved_config()), "code": code_digest()}
+        return {"config": config_digest(self.resolved_config()), "code": provenance.code_digest()}
 
     # Main loop ---------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:

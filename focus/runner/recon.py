@@ -19,6 +19,8 @@ from focus.agents.agent import Agent
 from focus.agents.config import AgentConfig
 from focus.config import build
 from focus.errors import FocusError
+from focus.files import checkpoint
+from focus.probe.config import ProbeConfig
 from focus.probe.dataset import load_split, motion_keys
 from focus.probe.figures import overlay, showcase, to_rgb
 from focus.probe.train import (
@@ -31,8 +33,6 @@ from focus.probe.train import (
     score_models,
     spaces,
 )
-from focus.runner import checkpoint
-from focus.runner.config import ProbeConfig
 
 RECON_FIELDS = ["env", "model", "split", "object", "metric", "value", "frames"]
 

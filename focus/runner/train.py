@@ -38,11 +38,11 @@ from focus.data import Replay
 from focus.envs.driver import Step, run_episodes
 from focus.envs.pool import Batch, EnvBatch
 from focus.errors import TrainingDivergedError
-from focus.runner import checkpoint
+from focus.files import checkpoint
+from focus.files.logs import CsvLog, Progress, Scalars
 from focus.runner.background import Background
 from focus.runner.clock import Every
 from focus.runner.config import RunConfig
-from focus.runner.logging import CsvLog, Progress, Scalars
 from focus.runner.timings import Timings
 
 

@@ -10,8 +10,9 @@ sys.path.insert(0, workflow.basedir)
 # Names, file orders and code lists from the package itself (modules that need no torch: the
 # orchestrator's environment has none), so the workflow never keeps its own copy.
 from focus.agents.config import AGENT_NAMES, CONTROL, agent_config_files
-from focus.runner.config import PROBE_MODELS
-from focus.runner.rundir import training_code  # standard library only
+from focus.probe.config import PROBE_MODELS
+from focus.runner.config import load_run_config
+from focus.provenance import training_code  # standard library only
 
 RESULTS = config["results"]
 REPORTS = config["reports"]
@@ -41,9 +42,14 @@ check_names("dense.agents", config["dense"]["agents"], AGENT_NAMES)
 check_names("controls", config["controls"], CONTROL_NAMES)
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
+# What a training job (explore, dense, adapt) keeps busy, from the budget's envs: so that
+# `--cores N` never runs more than N cores' worth of jobs. The probe, segment and offline jobs
+# are one process each.
+TRAIN_THREADS = load_run_config(BUDGET).envs.cores()
+ONE_PROCESS = 1
 
 # The code a stage runs: touching it reruns that stage and what follows, nothing else.
-# TRAIN_CODE is the list a run directory's fingerprint covers (focus/runner/rundir.py), so a
+# TRAIN_CODE is the list a run directory's fingerprint covers (focus/provenance.py), so a
 # job Snakemake reruns after an edit also finds its old run directory stale, and retrains.
 ENV_CODE = sorted(glob.glob("focus/envs/*.py"))
 TRAIN_CODE = [
@@ -56,6 +62,7 @@ PROBE_DATA_CODE = [
     "focus/probe/dataset.py",
     "focus/data/replay.py",
     "focus/runner/config.py",
+    "focus/probe/config.py",
 ]
 PROBE_CODE = sorted(glob.glob("focus/probe/*.py"))
 
@@ -74,7 +81,7 @@ def world_model_configs(preset):
 PROBE_AGENT_CONFIGS = world_model_configs(PROBE_PRESET)
 OFFLINE_AGENT_CONFIGS = world_model_configs(OFFLINE_PRESET)
 MASK_CODE = sorted(
-    glob.glob("focus/masks/*.py") + ["focus/offline/episodes.py", "focus/probe/metrics.py"]
+    glob.glob("focus/masks/*.py") + glob.glob("focus/recordings/*.py") + ["focus/probe/metrics.py"]
 )
 OFFLINE_CODE = sorted(set(TRAIN_CODE + PROBE_CODE + MASK_CODE + glob.glob("focus/offline/*.py")))
 # A recorded dataset to train on offline, when the pipeline config names one ({results}: RESULTS).
@@ -140,3 +147,11 @@ wildcard_constraints:
     agent="|".join(AGENT_NAMES),
     seed=r"\d+",
     task="|".join(sorted({task for tasks in ENV_TASKS.values() for task in tasks})),
+
+
+# The figures rule's outputs: a PNG and a PDF per figure.
+OFFLINE_FIGURES = ["offline_curves", "offline_recon"] if OFFLINE else []
+
+
+def figure_files(stems):
+    return expand(f"{REPORTS}/figures/{{stem}}.{{ext}}", stem=stems, ext=["png", "pdf"])

@@ -7,7 +7,7 @@ and the code of the training stages); `claim` compares it with this invocation's
 fingerprint resumes or reuses the run, another one moves the old contents aside (never deletes
 them) and starts afresh. Files are written whole or not at all (`atomic_write`).
 
-Standard library only: the Snakefile imports `training_code` to declare the same code as inputs.
+Standard library only.
 """
 
 from __future__ import annotations
@@ -26,30 +26,11 @@ from focus.errors import FocusError
 LOCK = ".lock"
 FINGERPRINT = "fingerprint.json"
 SUMMARY = "summary.json"
-PACKAGE = Path(__file__).resolve().parents[1]
-# The modules the explore, adapt and dense stages run (relative to the package): an edit of
-# any of them makes a run directory stale. Analysis and the probe do not train these runs.
-TRAINING_CODE = ("*.py", "agents/*.py", "data/*.py", "envs/*.py", "nets/*.py", "runner/*.py")
-
 Claim = Literal["fresh", "resume", "finished"]
 
 
 class RunDirError(FocusError):
     """A run directory that cannot be used: not a directory, not writable, or in use."""
-
-
-def training_code(package: Path = PACKAGE, patterns: tuple[str, ...] = TRAINING_CODE) -> list[Path]:
-    """The source files of the training stages (or of `patterns`), sorted."""
-    return sorted(path for pattern in patterns for path in package.glob(pattern))
-
-
-def code_digest(package: Path = PACKAGE, patterns: tuple[str, ...] = TRAINING_CODE) -> str:
-    """sha256 over the training code's (or `patterns`') relative paths and contents."""
-    digest = hashlib.sha256()
-    for path in training_code(package, patterns):
-        digest.update(str(path.relative_to(package)).encode() + b"\0")
-        digest.update(path.read_bytes() + b"\0")
-    return digest.hexdigest()
 
 
 def config_digest(resolved: dict[str, Any]) -> str:

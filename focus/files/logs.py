@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from focus.runner.rundir import atomic_write
+from focus.files.rundir import atomic_write
 
 
 class CsvLog:

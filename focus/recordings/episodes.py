@@ -2,7 +2,8 @@
 frames and its mask files.
 
 A dataset directory holds `recording.yaml` (keys of `config/recording.yaml`, which gives
-the defaults) and the episodes; `focus.masks` adds its labelled frames and masks. Formats:
+the defaults) and the episodes; `focus.masks` adds its labelled frames and masks and checks
+its sources' blocks of the description. Formats:
 
 - `robomimic`: one HDF5 file in robomimic's layout (robosuite's data collection):
   `data/<demo>/actions` (N, A) and, under `data/<demo>/obs/`, `<camera>_image` (N, H, W, 3)
@@ -14,8 +15,7 @@ the defaults) and the episodes; `focus.masks` adds its labelled frames and masks
 In both, `actions[t]` is the action taken at observation t (robomimic's convention). Files
 are checked whole (keys, shapes, lengths) from their headers before any episode is read.
 Images may have any size; `read(..., size)` resizes them (RGB bilinear, antialiased; depth
-and masks nearest-neighbour, which never blends two surfaces or two labels). (Not under
-focus/data: the training stages' fingerprint covers that folder, and nothing here trains.)
+and masks nearest-neighbour, which never blends two surfaces or two labels).
 """
 
 from __future__ import annotations
@@ -25,17 +25,14 @@ import zipfile
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from focus.config import (
     CONFIG_DIR,
-    Bounds,
     NonNegativeInt,
-    PositiveFloat,
     PositiveInt,
-    UnitFloat,
     build,
     merge,
     read_yaml,
@@ -58,24 +55,6 @@ class GivenMasks:
 
 
 @dataclass(frozen=True)
-class ColourSettings:
-    seed_radius: NonNegativeInt  # pixels around each prompt point whose colour is the object's
-    threshold: PositiveFloat  # squared Mahalanobis distance of an object-coloured pixel
-    min_spread: PositiveFloat  # floor of the colour model's standard deviation
-    min_value: UnitFloat  # darker pixels (max channel, 0..1) have no reliable colour
-    min_pixels: PositiveInt  # smaller connected components are noise
-    max_jump: UnitFloat  # of the image width: a farther component is not the object
-
-
-@dataclass(frozen=True)
-class Sam2Settings:
-    config: str  # a model config of the sam2 package
-    checkpoint: str | None  # local weights file (never downloaded)
-    device: str  # auto, cpu, cuda
-    image_size: Annotated[int, Bounds(low=64)]  # the model's input size
-
-
-@dataclass(frozen=True)
 class Recording:
     """A dataset directory's `recording.yaml` over `config/recording.yaml`."""
 
@@ -88,8 +67,10 @@ class Recording:
     objects: tuple[str, ...]
     heldout_episodes: PositiveInt
     masks: GivenMasks
-    colour: ColourSettings
-    sam2: Sam2Settings
+    # The `colour` and `sam2` mask sources' blocks, merged over the defaults; their types and
+    # ranges are the sources' own (`focus.masks.settings`).
+    colour: dict[str, Any]
+    sam2: dict[str, Any]
 
 
 def load_recording(directory: Path) -> Recording:

@@ -1,0 +1,2 @@
+"""Recorded robot episodes: a dataset directory's description (`recording.yaml`) and its
+readers (robomimic HDF5, npz)."""
