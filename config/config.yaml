@@ -24,15 +24,18 @@ recon:
 offline:
   dataset: "{results}/recordings/rs_stack"   # recorded by `focus offline-record`
   source: colour
-# Why this pipeline config leaves an env out (the report's n/a cells say it). An overlay cannot drop
-# a key of this mapping, so the Snakefile keeps only the notes of envs the run leaves out.
+# Why this pipeline config leaves an env out, and how to add it: one sentence each in the
+# report. An overlay cannot drop a key of this mapping, so the Snakefile keeps only the notes
+# of envs the run leaves out.
 env_notes:
-  ms_faucet: "ManiSkill env, needs its downloaded assets (focus assets download); not in this pipeline config"
-  ms_banana: "ManiSkill env, needs its downloaded assets (focus assets download); not in this pipeline config"
-  ms_can: "ManiSkill env, needs its downloaded assets (focus assets download); not in this pipeline config"
+  ms_faucet: &maniskill >-
+    a ManiSkill env, which needs downloaded assets: run `focus assets download`, then add it
+    to `envs:` in the pipeline config (config/paper.yaml runs all five envs).
+  ms_banana: *maniskill
+  ms_can: *maniskill
 results: results
 container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
 reports: reports
 resources:
-  train: {gpus: 0, mem_mb: 4000, runtime: 60, threads: 1}
+  train: {gpus: 0, mem_mb: 4000, runtime: 60}   # threads: the budget's envs (EnvsConfig.cores)
   light: {gpus: 0, mem_mb: 2000, runtime: 15, threads: 1}

@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,11 +12,13 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from helpers import pipeline_config
+from helpers import ROOT, pipeline_config
 
 from focus.analysis import published, stages
+from focus.analysis.captions import CAPTIONS
 from focus.analysis.figures import AGENT_COLOURS
 from focus.analysis.scope import load_scope
+from focus.probe.metrics import METRIC_FIELDS
 
 METRICS = ["contact", "pos_disp", "ang_disp"] + [
     f"place_{a}" for a in ("up", "far", "close", "left", "right")
@@ -41,9 +44,9 @@ def _episode(frame: int, found: float, contact: float, ret: float = 0.0) -> dict
     return row
 
 
-def _scope(tmp_path: Path, seeds: list[int]):
+def _scope(tmp_path: Path, seeds: list[int], offline: dict | None = None):
     config = pipeline_config("ci.yaml")
-    config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=seeds)
+    config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=seeds, offline=offline)
     scope_file = tmp_path / "scope.yaml"
     scope_file.write_text(yaml.safe_dump(config))
     return load_scope(scope_file)
@@ -87,12 +90,28 @@ def synthetic(tmp_path):
         1,
         [_episode(250, 0, 0, 3.0), _episode(500, 0, 0, 5.0)],
     )
-    # The offline world models' summary, of another kind, beside the training runs.
+    # The offline world models' run, of another kind, beside the training runs: its summary,
+    # scores (the probe's format) and figures.
     offline = results / "offline" / "colour"
     offline.mkdir(parents=True)
     summary = {"dataset": str(results / "recordings" / "rs_stack"), "source": "colour", "seed": 0}
-    (offline / "summary.json").write_text(json.dumps(summary | {"updates": 300}))
-    return results, _scope(tmp_path, [0, 1]), tmp_path / "reports"
+    summary |= {"name": "rs_stack", "updates": 300, "offline": {"preset": "small"}}
+    (offline / "summary.json").write_text(
+        json.dumps(summary | {"windows": {"train": 8, "heldout": 4}})
+    )
+    pd.DataFrame(
+        [
+            ("rs_stack", 0, "static_prior", "none", "moved", "red", "iou", 0.25, 10),
+            ("rs_stack", 300, "focus", "posterior", "moved", "red", "iou", 0.75, 10),
+            ("rs_stack", 300, "focus", "posterior", "moved", "red", "rgb_mse", 0.01, 10),
+            ("rs_stack", 300, "dreamer", "posterior", "moved", "red", "rgb_mse", 0.02, 10),
+        ],
+        columns=METRIC_FIELDS,
+    ).to_csv(offline / "metrics.csv", index=False)
+    for name in ("curves", "recon"):
+        plt.imsave(offline / f"{name}.png", np.zeros((4, 4, 3)))
+    scope = _scope(tmp_path, [0, 1], {"dataset": summary["dataset"], "source": "colour"})
+    return results, scope, tmp_path / "reports"
 
 
 def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
@@ -100,7 +119,7 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     stages.run_aggregate(results, scope, out)
     runs = pd.read_csv(out / "data" / "runs.csv")
     assert sorted(runs.stage) == ["dense", "dense", "explore", "explore", "explore"]
-    t1 = pd.read_csv(out / "tables" / "table1_sparse_found.csv")
+    t1 = pd.read_csv(out / "data" / "table1_sparse_found.csv")
     cell = t1[(t1.agent == "focus") & (t1.column == "RedCube Push")].iloc[0]
     assert cell["mean"] == 3.0 and cell["std"] == pytest.approx(math.sqrt(2.0))
     assert cell["seeds"] == 2 and cell["paper"] == 0.67 and cell["status"] == "ok"
@@ -109,8 +128,8 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     p2e = t1[(t1.agent == "p2e") & (t1.column == "RedCube Push")].iloc[0]
     assert p2e["status"] == "agent not planned"
     faucet = t1[(t1.agent == "focus") & (t1.column == "Faucet Turn")].iloc[0]
-    assert "needs its downloaded assets" in faucet["status"]
-    t2 = pd.read_csv(out / "tables" / "table2_exploration.csv")
+    assert "needs downloaded assets: run `focus assets download`" in faucet["status"]
+    t2 = pd.read_csv(out / "data" / "table2_exploration.csv")
     contact = t2[(t2.env == "rs_lift") & (t2.agent == "focus") & (t2.metric == "contact")].iloc[0]
     assert contact["mean"] == pytest.approx(0.2)  # seed means 0.2 and 0.2
     assert contact["std"] == pytest.approx(0.0) and contact["paper"] == 0.04
@@ -118,9 +137,21 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     assert pos["mean"] == pytest.approx(0.4)
     faucet_pos = t2[(t2.env == "ms_faucet") & (t2.metric == "pos_disp")]
     assert faucet_pos.status.eq("not applicable").all()
+    # The paper's layout, of what ran: cells `ours ± sd (paper)`, one sentence per env or
+    # agent left out, never a cell for it.
     markdown = (out / "tables" / "table1_sparse_found.md").read_text()
-    assert "| FOCUS | 3.00 ± 1.41 |" in markdown
-    assert r"3.00 $\pm$ 1.41" in (out / "tables" / "table1_sparse_found.tex").read_text()
+    assert "| agent | RedCube Push |\n|---|---|\n| FOCUS | 3.00 ± 1.41 (0.67) |" in markdown
+    assert "Faucet Turn" not in markdown.split("\n\n")[1]
+    assert markdown.count("did not run:") == 6  # rs_stack, three ManiSkill envs, P2E, APT
+    latex = (out / "tables" / "table1_sparse_found.tex").read_text()
+    assert r"FOCUS & 3.00 $\pm$ 1.41 (0.67) \\" in latex
+    table2 = (out / "tables" / "table2_exploration.md").read_text()
+    header = "| env | agent | " + " | ".join(METRICS) + " |"
+    rows = [line for line in table2.splitlines() if line.startswith("|")]
+    assert rows[0] == header and len(rows) == 2 + 3  # FOCUS, Dreamer, the control
+    assert rows[2].startswith("| Red cube | FOCUS | 0.20 ± 0.00 (0.04) | 0.40 ± 0.00 (0.15) |")
+    assert rows[3].startswith("|  | Dreamer | 0.00 ± 0.00 (0) |")
+    assert rows[4].startswith("|  | Random (our control) | n/a (—) |")
     curves = pd.read_csv(out / "data" / "curves_dense.csv")
     last = curves[(curves.agent == "focus") & (curves.frame == 500)].iloc[0]
     assert last["mean"] == 4.0 and last["se"] == pytest.approx(1.0)  # std sqrt(2) / sqrt(2)
@@ -131,12 +162,43 @@ def test_figures_and_report(synthetic):
     stages.run_aggregate(results, scope, out)
     made = stages.run_figures(results, scope, out)
     assert {p.name for p in made} >= {"dense_tasks.png", "dense_tasks.pdf", "adaptation.pdf"}
-    report = stages.run_report(results, scope, out).read_text()
-    assert "CI SCALE" in report
-    assert "| FOCUS | RedCube Push | 0.67 | 3.00 ± 1.41 (n=2) |" in report
-    assert "| APT | RedCube Push | 0 | n/a: agent not planned |" in report
-    assert "[dense_tasks](figures/dense_tasks.png)" in report
+    assert {"offline_curves.png", "offline_recon.png"} <= {p.name for p in made}
+    text = stages.run_report(results, scope, out).read_text()
+    assert "**Budget `ci`.** CI SCALE" in text
+    assert "Envs run: Red cube (`rs_lift`). Agents: FOCUS, Dreamer, Random (our control). " in text
+    assert "Seeds: 0, 1." in text
+    assert "| FOCUS | 3.00 ± 1.41 (0.67) |" in text
+    # Each env and agent left out: one sentence, with the command that adds it.
+    missing = [line for line in text.splitlines() if "did not run:" in line]
+    assert len(missing) == 6
+    for env in ("ms_faucet", "ms_banana", "ms_can"):
+        (line,) = [m for m in missing if f"(`{env}`)" in m]
+        assert "`focus assets download`" in line
+    assert "- APT did not run: add `apt` to `agents:` in the pipeline config." in missing
+    assert "n/a: " not in text and "APT |" not in text
+    # Figures inline, each with its caption, and every one of them exists.
+    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
+    assert images and all((out / image).exists() for image in images)
+    for stem in ("exploration_over_time", "adaptation", "dense_tasks", "offline_recon"):
+        assert f"![{stem}](figures/{stem}.png)\n\n*{CAPTIONS[stem]}*" in text
+    assert "| rs_stack | red | 10 | 0.750 / 0.250 | 0.0100 / 0.0200 / — | yes | yes |" in text
     assert _control_pixels(out / "figures" / "exploration_over_time.png") == 0  # no control runs
+
+
+def test_snakemake_report_has_the_reports_captions():
+    """Snakemake's HTML report captions each figure and table with the text REPORT.md gives
+    it (workflow/report/<name>.rst)."""
+    folder = ROOT / "workflow" / "report"
+    rules = "".join(p.read_text() for p in (ROOT / "workflow" / "rules").glob("*.smk"))
+    named = set(re.findall(r'caption="\.\./report/([a-z_0-9]+)\.rst"', rules))
+    named |= set(re.findall(r'caption=f"\.\./report/\{stem\}\.rst"', rules))
+    assert named == {p.stem for p in folder.glob("*.rst")}
+    for path in folder.glob("*.rst"):
+        if path.stem == "offline":
+            expected = f"{CAPTIONS['offline_curves']}\n\n{CAPTIONS['offline_recon']}\n"
+        else:
+            expected = f"{CAPTIONS[path.stem]}\n"
+        assert path.read_text() == expected, path.name
 
 
 def test_analysis_imports_no_torch_and_no_simulator():
@@ -159,33 +221,27 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     out = tmp_path / "reports"
     scope = _scope(tmp_path, [0, 1])
     stages.run_aggregate(results, scope, out)
-    t2 = pd.read_csv(out / "tables" / "table2_exploration.csv")
+    t2 = pd.read_csv(out / "data" / "table2_exploration.csv")
     control = t2[(t2.env == "rs_lift") & (t2.agent == published.CONTROL)].set_index("metric")
     assert control.loc["contact", "mean"] == pytest.approx(0.1)
     assert control.loc["contact", "std"] == pytest.approx(math.sqrt(0.005))
     assert control["paper"].isna().all() and control.loc["contact", "seeds"] == 2
-    t1 = pd.read_csv(out / "tables" / "table1_sparse_found.csv")
+    t1 = pd.read_csv(out / "data" / "table1_sparse_found.csv")
     found = t1[(t1.agent == published.CONTROL) & (t1.column == "RedCube Push")].iloc[0]
     assert found["mean"] == 0.0 and found["status"] == "ok" and math.isnan(found["paper"])
     assert (
-        "| Red cube | Random (our control) | 0.10 ± 0.07 | 0.20 ± 0.14 |"
+        "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |"
         in (out / "tables" / "table2_exploration.md").read_text()
     )
     latex = (out / "tables" / "table1_sparse_found.tex").read_text()
-    assert r"Random (our control) & 0.00 $\pm$ 0.00 &" in latex
+    assert r"Random (our control) & 0.00 $\pm$ 0.00 (---) \\" in latex
     stages.run_figures(results, scope, out)
     assert _control_pixels(out / "figures" / "exploration_over_time.png") > 50
     report = stages.run_report(results, scope, out).read_text()
-    assert "| Red cube | Random (our control) | contact | — | 0.10 ± 0.07 (n=2) |" in report
-    assert "| Random (our control) | RedCube Push | — | 0.00 ± 0.00 (n=2) |" in report
-    assert (
-        "| Red cube | contact | +0.100 > spread 0.071: above | +0.050 ≤ spread 0.141: not above |"
-        in report
-    )
-    assert (
-        "| Red cube | pos_disp | +0.200 > spread 0.141: above | +0.100 ≤ spread 0.283: not above |"
-        in report
-    )
+    assert "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |" in report
+    assert "| Random (our control) | 0.00 ± 0.00 (—) |" in report
+    assert "| Red cube | FOCUS | +0.100 > 0.071 **above** | +0.200 > 0.141 **above** |" in report
+    assert "|  | Dreamer | +0.050 ≤ 0.141 | +0.100 ≤ 0.283 |" in report
     # One seed each: no spread to compare.
     one = tmp_path / "one_seed"
     for agent, values in contact.items():
@@ -194,7 +250,5 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     stages.run_aggregate(one / "results", scope, one / "reports")
     stages.run_figures(one / "results", scope, one / "reports")
     report = stages.run_report(one / "results", scope, one / "reports").read_text()
-    assert (
-        "| Red cube | contact | +0.150, one seed: no spread | +0.050, one seed: no spread |"
-        in report
-    )
+    assert "| Red cube | FOCUS | +0.150 (one seed) | +0.300 (one seed) |" in report
+    assert "|  | Dreamer | +0.050 (one seed) | +0.100 (one seed) |" in report

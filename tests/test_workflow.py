@@ -141,16 +141,15 @@ def _assert_our_cells(config: dict, reports: Path) -> None:
     assert set(zip(runs.stage, runs.env, runs.agent, runs.seed, strict=True)) == planned
     for stage in ("explore", "adapt", "dense"):
         assert (runs[runs.stage == stage].frames >= getattr(budget, stage).frames).all(), stage
-    tables = reports / "tables"
-    t1 = pd.read_csv(tables / "table1_sparse_found.csv", keep_default_na=False)
+    data = reports / "data"
+    t1 = pd.read_csv(data / "table1_sparse_found.csv", keep_default_na=False)
     ours = t1[t1.env.isin(config["envs"]) & t1.agent.isin(explorers)]
     assert len(ours) == len(explorers) * len(config["envs"])  # rs_lift has one task
     assert (ours.status == "ok").all() and (ours.seeds == len(config["seeds"])).all(), ours
-    t2 = pd.read_csv(tables / "table2_exploration.csv", keep_default_na=False)
+    t2 = pd.read_csv(data / "table2_exploration.csv", keep_default_na=False)
     ours = t2[t2.env.isin(config["envs"]) & t2.agent.isin(explorers)]
     assert len(ours) == len(explorers) * len(published.TABLE2_METRICS)
     assert (ours.status == "ok").all(), ours[ours.status != "ok"]
-    data = reports / "data"
     assert set(pd.read_csv(data / "probe_runs.csv").env) == set(config["probe"]["envs"])
     recon = pd.read_csv(data / "recon_errors.csv")
     assert set(zip(recon.env, recon.model, strict=True)) >= {
@@ -170,7 +169,7 @@ def test_ci_pipeline_end_to_end(tmp_path):
     ]
     _snakemake(*where)
     for stem in ("table1_sparse_found", "table2_exploration"):
-        for ext in ("csv", "md", "tex"):
+        for ext in ("md", "tex"):
             assert (reports / "tables" / f"{stem}.{ext}").stat().st_size > 0
     figures = ["dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"]
     for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
@@ -181,12 +180,13 @@ def test_ci_pipeline_end_to_end(tmp_path):
     assert "## World-model probe" in report and "| rs_lift | cube |" in report
     assert "- rs_lift: preset `small`, 6 updates" in report
     assert "CI SCALE" in report
-    for agent in published.ROWS:  # the paper's value (— for the control), then ours
+    for agent in published.ROWS:  # ours, then the paper's value (— for the control)
         label = re.escape(published.AGENT_LABELS[agent])
-        cell = rf"\| {label} \| RedCube Push \| [^|]+ \| \d+\.\d\d ± 0\.00 \(n=1\) \|"
-        assert re.search(cell, report), agent
-    assert "| Red cube | contact | " in report.split("## Against the random control")[1]
-    assert "env not planned at the `ci` budget" in report  # e.g. the ManiSkill cells
+        assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", report), agent
+    assert "| Red cube | FOCUS | " in report.split("## Against the random control")[1]
+    assert report.count("did not run:") == 4  # rs_stack and the ManiSkill envs, a line each
+    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", report)
+    assert len(images) == 6 and all((reports / image).exists() for image in images)
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
     # (Snakemake compares content checksums, so a mere touch would not count).

@@ -1,5 +1,6 @@
-"""The world-model probe in the report: one row per (env, object) at the last evaluation,
-from the tidy `results/probe/<env>/metrics.csv` files (no torch needed here).
+"""The world-model probe (and the offline world models, scored alike) in the report: one row
+per (env, object) at the last evaluation, from the tidy `results/probe/<env>/metrics.csv`
+and `results/offline/<source>/metrics.csv` files (no torch needed here).
 
 The claim checked (issue 10): FOCUS's masks follow moving objects when, on moved frames, the
 posterior mask IoU is at least `IOU_TARGET` and at least `IOU_MARGIN` above the static
@@ -72,6 +73,34 @@ def probe_runs(results: Path) -> pd.DataFrame:
         "s_per_update_focus",
         "s_per_update_dreamer",
     ]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def offline_metrics(results: Path) -> pd.DataFrame:
+    """Every score of the offline world models (`results/offline/<source>/metrics.csv`, the
+    probe's format; `env` is the dataset's name)."""
+    paths = sorted(Path(results).glob("offline/*/metrics.csv"))
+    if not paths:
+        return pd.DataFrame(columns=METRIC_FIELDS)
+    return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+
+
+def offline_runs(results: Path) -> pd.DataFrame:
+    """One row per finished offline run: dataset name, mask source, updates, windows."""
+    rows = []
+    for path in sorted(Path(results).glob("offline/*/summary.json")):
+        summary = json.loads(path.read_text())
+        rows.append(
+            {
+                "name": summary["name"],
+                "source": summary["source"],
+                "preset": summary["offline"]["preset"],
+                "updates": summary["updates"],
+                "train_windows": summary["windows"]["train"],
+                "heldout_windows": summary["windows"]["heldout"],
+            }
+        )
+    columns = ["name", "source", "preset", "updates", "train_windows", "heldout_windows"]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -151,6 +180,32 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
             f"{_f(r.rgb_moved_mean_image, 4)} | {_f(r.depth_moved_focus, 4)} / "
             f"{_f(r.depth_moved_dreamer, 4)} / {_f(r.depth_moved_mean_image, 4)} | "
             f"{_f(r.rgb_moved_focus_open_loop, 4)} / {_f(r.rgb_moved_dreamer_open_loop, 4)} | "
+            f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} |"
+        )
+    return lines
+
+
+def offline_markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
+    """The offline world models' lines for REPORT.md and `tables/offline.md`: per object,
+    on held-out windows, moved = frames whose mask has shifted."""
+    if table.empty:
+        return ["No offline run in this pipeline config (`offline:` names no dataset)."]
+    lines = [
+        f"- {run.name}: `{run.source}` masks, preset `{run.preset}`, {run.updates} updates, "
+        f"{run.train_windows} training and {run.heldout_windows} held-out windows"
+        for run in runs.itertuples()
+    ]
+    lines += [
+        "",
+        "| dataset | object | moved frames | IoU moved: FOCUS / prior | RGB MSE moved: FOCUS / "
+        "Dreamer / mean image | masks follow | FOCUS < Dreamer (RGB moved) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.env} | {r.object} | {r.moved_frames} | {_f(r.iou_moved)} / "
+            f"{_f(r.prior_iou_moved)} | {_f(r.rgb_moved_focus, 4)} / "
+            f"{_f(r.rgb_moved_dreamer, 4)} / {_f(r.rgb_moved_mean_image, 4)} | "
             f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} |"
         )
     return lines

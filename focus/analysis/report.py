@@ -1,29 +1,33 @@
-"""REPORT.md: the paper's numbers beside ours, the scale of our run, every gap explained, and
-each agent against the random control."""
+"""REPORT.md, laid out like the paper with ours beside it: the scale of the run and what it
+leaves out (a sentence each), Tables 1 and 2 in the paper's layout, each agent against the
+random control, the figures inline with their captions, the world-model probe, the
+reconstructions and the offline world models."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from focus.analysis import published
+from focus.analysis import published, tables
+from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
 
 
-def _ours(row: pd.Series) -> str:
-    if row["status"] == "ok":
-        return f"{row['mean']:.2f} ± {row['std']:.2f} (n={int(row['seeds'])})"
-    if row["status"] == "not applicable":
-        return "-"
-    return f"n/a: {row['status']}"
+@dataclass(frozen=True)
+class Inputs:
+    """What the report reads, all from `reports/` (written by aggregate and figures)."""
 
-
-def _paper(value: float, agent: str) -> str:
-    if agent == published.CONTROL:
-        return "—"  # ours alone: the paper has no such row
-    return "-" if math.isnan(value) else f"{value:g}"
+    scope: Scope
+    runs: pd.DataFrame  # data/runs.csv
+    table1: pd.DataFrame  # tidy Table 1
+    table2: pd.DataFrame  # tidy Table 2
+    recon: pd.DataFrame  # data/recon_errors.csv
+    probe: list[str]  # the probe's Markdown lines
+    offline: list[str]  # the offline world models' Markdown lines
+    figures: list[Path]  # the PNGs under figures/
 
 
 def _versus_control(agent: pd.Series, control: pd.Series) -> str:
@@ -31,14 +35,14 @@ def _versus_control(agent: pd.Series, control: pd.Series) -> str:
     if agent["status"] == "not applicable":
         return "-"
     if agent["status"] != "ok" or control["status"] != "ok":
-        return "n/a: " + (agent["status"] if agent["status"] != "ok" else "no control run")
+        return "n/a"
     difference = agent["mean"] - control["mean"]
     if min(agent["seeds"], control["seeds"]) < 2:
-        return f"{difference:+.3f}, one seed: no spread"
+        return f"{difference:+.3f} (one seed)"
     spread = agent["std"] + control["std"]
     if difference > spread:
-        return f"{difference:+.3f} > spread {spread:.3f}: above"
-    return f"{difference:+.3f} ≤ spread {spread:.3f}: not above"
+        return f"{difference:+.3f} > {spread:.3f} **above**"
+    return f"{difference:+.3f} ≤ {spread:.3f}"
 
 
 def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
@@ -47,20 +51,23 @@ def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
         return [*lines, "No random control in this pipeline config."]
     agents = [a for a in published.AGENTS if a in scope.agents]
     lines += [
-        "Per env and metric (Table 2): each agent's mean minus the random control's, on the "
-        "same env, seeds and budget, and whether the agent is **above** the control by more "
-        "than the spread over seeds (the two standard deviations added). With one seed there "
-        "is no spread to compare, and the cell says so.",
+        "Each agent's mean minus the control's (Table 2's metrics, same envs, seeds and "
+        "budget), and the spread it must exceed to be **above** (the two standard deviations "
+        "added); one seed gives no spread.",
         "",
-        "| env | metric | " + " | ".join(published.AGENT_LABELS[a] for a in agents) + " |",
-        "|---|---|" + "---|" * len(agents),
+        "| env | agent | " + " | ".join(published.TABLE2_METRICS) + " |",
+        "|---|---|" + "---|" * len(published.TABLE2_METRICS),
     ]
     cells = table2.set_index(["env", "agent", "metric"])
-    for env in scope.envs:
-        for metric in published.TABLE2_METRICS:
-            control = cells.loc[(env, published.CONTROL, metric)]
-            verdicts = [_versus_control(cells.loc[(env, a, metric)], control) for a in agents]
-            lines.append(f"| {published.TABLE2_ENVS[env]} | {metric} | {' | '.join(verdicts)} |")
+    for env in (e for e in published.TABLE2_ENVS if e in scope.envs):
+        for k, agent in enumerate(agents):
+            verdicts = [
+                _versus_control(cells.loc[(env, agent, m)], cells.loc[(env, published.CONTROL, m)])
+                for m in published.TABLE2_METRICS
+            ]
+            label = published.TABLE2_ENVS[env] if k == 0 else ""
+            agent_label = published.AGENT_LABELS[agent]
+            lines.append(f"| {label} | {agent_label} | {' | '.join(verdicts)} |")
     return lines
 
 
@@ -69,104 +76,102 @@ def _frames(runs: pd.DataFrame, stage: str) -> str:
     return ", ".join(map(str, frames)) or "none"
 
 
-def render(
-    scope: Scope,
-    runs: pd.DataFrame,
-    table1: pd.DataFrame,
-    table2: pd.DataFrame,
-    recon: pd.DataFrame,
-    probe_lines: list[str],
-    figures: list[Path],
-    out_dir: Path,
-) -> str:
+def _figure(figures: dict[str, Path], stem: str, caption: str, out_dir: Path) -> list[str]:
+    """An inline image and its one-line caption; nothing when the figure was not made."""
+    path = figures.get(stem)
+    if path is None:
+        return []
+    relative = path.relative_to(out_dir) if path.is_relative_to(out_dir) else path
+    return [
+        f"![{stem}]({relative})",
+        "",
+        f"*{caption}* ([pdf]({relative.with_suffix('.pdf')}))",
+        "",
+    ]
+
+
+def _recon_table(recon: pd.DataFrame) -> list[str]:
+    if recon.empty:
+        return ["No reconstruction runs in this pipeline config.", ""]
+    rgb = recon[recon["metric"] == "rgb_mse"]
+    wide = rgb.pivot_table(index=["env", "object", "split"], columns="model", values="value")
+    lines = [
+        "The exploration runs' posterior reconstructions of the probe's held-out episodes: RGB "
+        "MSE over each object's pixels (images in [-0.5, 0.5]; lower is better; `moved`: frames "
+        "where it has moved), beside the mean training image.",
+        "",
+        "| env | object | frames | FOCUS | Dreamer | mean image |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (env, obj, split), row in wide.iterrows():
+        lines.append(
+            f"| {env} | {obj} | {split} | {row.get('focus', math.nan):.4f} | "
+            f"{row.get('dreamer', math.nan):.4f} | {row.get('mean_image', math.nan):.4f} |"
+        )
+    return [*lines, ""]
+
+
+def render(inputs: Inputs, out_dir: Path) -> str:
+    scope, runs = inputs.scope, inputs.runs
+    figures = {path.stem: path for path in inputs.figures}
+    envs = [f"{published.TABLE2_ENVS.get(e, e)} (`{e}`)" for e in scope.envs]
+    explorers = ", ".join(published.AGENT_LABELS[a] for a in published.ROWS if a in scope.explorers)
     lines = [
         "# FOCUS reproduction report",
         "",
-        f"**Scale: budget `{scope.budget}`.** {scope.scale}",
+        f"**Budget `{scope.budget}`.** {scope.scale}",
         "",
-        f"- envs: {', '.join(scope.envs)}; agents: {', '.join(scope.agents)}; "
-        f"controls: {', '.join(scope.controls) or 'none'}; "
-        f"seeds: {', '.join(map(str, scope.seeds))}",
-        f"- frames per run: explore {_frames(runs, 'explore')}; adapt {_frames(runs, 'adapt')}; "
-        f"dense {_frames(runs, 'dense')}",
-        f"- finished runs: {len(runs)}",
+        f"Envs run: {', '.join(envs)}. Agents: {explorers}. "
+        f"Seeds: {', '.join(map(str, scope.seeds))}. {len(runs)} finished runs; frames per "
+        f"run: explore {_frames(runs, 'explore')}, adapt {_frames(runs, 'adapt')}, dense "
+        f"{_frames(runs, 'dense')}.",
         "",
-        "The paper's numbers are means over 3 seeds of 2M-frame exploration runs; ours are mean ± "
-        "standard deviation over the seeds of this pipeline config (n = seeds). "
-        f"{published.AGENT_LABELS[published.CONTROL]} is uniform random actions on the same "
-        "envs, seeds and budget; the paper has no such row (—).",
+        "A cell is ours, mean ± standard deviation over seeds, with the paper's number in "
+        "parentheses (means of 3 seeds of 2M-frame runs; — where the paper has none). "
+        f"{published.AGENT_LABELS[published.CONTROL]} takes uniform random actions.",
         "",
+    ]
+    missing = tables.not_run(scope)
+    if missing:
+        lines += ["Not in this report:", "", *(f"- {line}" for line in missing), ""]
+    lines += [
         "## Table 1: sparse rewards found during exploration (episodes)",
         "",
-        "| agent | task | paper | ours |",
-        "|---|---|---|---|",
-    ]
-    for row in table1.itertuples():
-        label = published.AGENT_LABELS[row.agent]
-        lines.append(
-            f"| {label} | {row.column} | {_paper(row.paper, row.agent)} | "
-            f"{_ours(pd.Series(row._asdict()))} |"
-        )
-    lines += [
+        tables.markdown(tables.table1_layout(inputs.table1, scope)).rstrip(),
         "",
         "## Table 2: exploration metrics (per episode, averaged over the stage)",
         "",
-        "| env | agent | metric | paper | ours |",
-        "|---|---|---|---|---|",
+        tables.markdown(tables.table2_layout(inputs.table2, scope)).rstrip(),
     ]
-    for row in table2.itertuples():
-        env = published.TABLE2_ENVS[row.env]
-        label = published.AGENT_LABELS[row.agent]
-        ours = _ours(pd.Series(row._asdict()))
-        lines.append(
-            f"| {env} | {label} | {row.metric} | {_paper(row.paper, row.agent)} | {ours} |"
-        )
-    lines += _against_control(scope, table2)
+    lines += _against_control(scope, inputs.table2)
+    lines += ["", "## Figures", ""]
+    for stem in ("exploration_over_time", "adaptation", "dense_tasks"):
+        lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
     lines += [
-        "",
         "## World-model probe: do FOCUS's masks follow moving objects?",
         "",
         "Not in the paper: FOCUS and Dreamer world models trained on identical batches of "
-        "scripted interaction episodes (objects pushed, lifted, reached for), scored on "
-        "held-out episodes against baselines that ignore motion.",
+        "scripted interaction episodes, scored on held-out episodes against baselines that "
+        "ignore motion.",
         "",
-        *probe_lines,
-        "",
-        "## Reconstructions: per-object masked error on scripted interactions",
+        *inputs.probe,
         "",
     ]
-    if recon.empty:
-        lines.append("No reconstruction runs in this pipeline config.")
-    else:
-        rgb = recon[recon["metric"] == "rgb_mse"]
-        wide = rgb.pivot_table(index=["env", "object", "split"], columns="model", values="value")
-        lines += [
-            "Exploration runs' posterior reconstructions of the probe's held-out episodes "
-            "(RGB MSE over the object's pixels, images in [-0.5, 0.5]); `moved` = frames where "
-            "the object has moved; the mean training image is the no-model baseline.",
-            "",
-            "| env | object | frames | FOCUS | Dreamer | mean image |",
-            "|---|---|---|---|---|---|",
-        ]
-        for (env, obj, split), row in wide.iterrows():
-            lines.append(
-                f"| {env} | {obj} | {split} | {row.get('focus', math.nan):.4f} | "
-                f"{row.get('dreamer', math.nan):.4f} | {row.get('mean_image', math.nan):.4f} |"
-            )
-        lines += [
-            "",
-            "The paper shows reconstructions only as pictures; lower is better, and FOCUS is "
-            "expected to be lower on the objects.",
-        ]
-    lines += ["", "## Figures", ""]
-    for path in figures:
-        if path.suffix == ".png":
-            relative = path.relative_to(out_dir) if path.is_relative_to(out_dir) else path
-            lines.append(f"- [{path.stem}]({relative}) ([pdf]({relative.with_suffix('.pdf')}))")
+    for env in scope.probe_envs:
+        for name in ("curves", "grid"):
+            stem = f"probe_{name}_{env}"
+            lines += _figure(figures, stem, f"{env}: {CAPTIONS[f'probe_{name}']}", out_dir)
+    lines += ["## Reconstructions", "", *_recon_table(inputs.recon)]
+    for env in scope.recon_envs:
+        stem = f"reconstructions_{env}"
+        lines += _figure(figures, stem, f"{env}: {CAPTIONS['reconstructions']}", out_dir)
+    lines += ["## Offline world models on recorded robot episodes", "", *inputs.offline, ""]
+    for stem in ("offline_curves", "offline_recon"):
+        lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
     lines += [
-        "",
-        "Tables: [Table 1](tables/table1_sparse_found.md), "
-        "[Table 2](tables/table2_exploration.md) (also CSV and LaTeX).",
+        "Tables as files: [Table 1](tables/table1_sparse_found.md), "
+        "[Table 2](tables/table2_exploration.md) (also LaTeX); every cell with its status, for "
+        "tools: `data/table1_sparse_found.csv`, `data/table2_exploration.csv`.",
         "",
     ]
     return "\n".join(lines)

@@ -23,7 +23,8 @@ class Scope:
     dense_agents: tuple[str, ...]
     probe_envs: tuple[str, ...]
     recon_envs: tuple[str, ...]
-    env_notes: dict[str, str]  # why an env is not planned
+    offline_source: str | None  # the mask source of the offline run; None: no offline run
+    env_notes: dict[str, str]  # why an env is not planned, and how to add it
 
     @property
     def explorers(self) -> tuple[str, ...]:
@@ -31,7 +32,9 @@ class Scope:
         return (*self.agents, *self.controls)
 
     def missing_env(self, env: str) -> str:
-        return self.env_notes.get(env, f"env not planned at the `{self.budget}` budget")
+        return self.env_notes.get(
+            env, f"not in this pipeline config; add `{env}` to its `envs:` to run it."
+        )
 
 
 def load_scope(path: Path) -> Scope:
@@ -50,6 +53,7 @@ def load_scope(path: Path) -> Scope:
             dense_agents=tuple(data["dense"]["agents"]),
             probe_envs=tuple(data["probe"]["envs"]),
             recon_envs=tuple(data["recon"]["envs"]),
+            offline_source=(data["offline"] or {}).get("source"),
             env_notes=dict(data["env_notes"]),
         )
     except KeyError as err:

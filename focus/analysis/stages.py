@@ -6,18 +6,18 @@ from pathlib import Path
 
 import pandas as pd
 
-from focus.analysis import aggregate, figures, probe, published, report, tables
+from focus.analysis import aggregate, figures, probe, report, tables
+from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
 
 TABLE1_STEM = Path("tables") / "table1_sparse_found"
 TABLE2_STEM = Path("tables") / "table2_exploration"
 PROBE_STEM = Path("tables") / "probe"
+OFFLINE_STEM = Path("tables") / "offline"
+TABLE1_TIDY = Path("data") / "table1_sparse_found.csv"
+TABLE2_TIDY = Path("data") / "table2_exploration.csv"
 EXPLORATION_CURVE_METRICS = ("contact", "pos_disp", "ang_disp")
 DENSE_TASK_NAMES = {"rs_lift": "Lift Cube", "rs_stack": "Stack Cube", "ms_faucet": "Turn Faucet"}
-CONTROL_NOTE = (
-    f"{published.AGENT_LABELS[published.CONTROL]}: uniform random actions on the same envs, "
-    "seeds and budget, not in the paper."
-)
 
 
 def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
@@ -59,21 +59,31 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
     (out / PROBE_STEM.with_suffix(".md")).write_text(
         "\n".join(probe.markdown(probe_table, probe_runs)) + "\n"
     )
+    offline_metrics, offline_runs = probe.offline_metrics(results), probe.offline_runs(results)
+    offline_metrics.to_csv(data / "offline_metrics.csv", index=False)
+    offline_table = probe.probe_table(offline_metrics)
+    offline_table.to_csv(out / OFFLINE_STEM.with_suffix(".csv"), index=False)
+    (out / OFFLINE_STEM.with_suffix(".md")).write_text(
+        "\n".join(probe.offline_markdown(offline_table, offline_runs)) + "\n"
+    )
+    notes = tables.not_run(scope)
     t1 = tables.table1(found, scope)
     tables.write_table(
         t1,
-        tables.table1_layout(t1),
+        tables.table1_layout(t1, scope),
         out / TABLE1_STEM,
-        f"Table 1: sparse rewards found during exploration, mean ± std over seeds "
-        f"(budget {scope.budget}). {CONTROL_NOTE}",
+        out / TABLE1_TIDY,
+        f"{CAPTIONS['table1']} Budget {scope.budget}.",
+        notes,
     )
     t2 = tables.table2(metrics, scope)
     tables.write_table(
         t2,
-        tables.table2_layout(t2),
+        tables.table2_layout(t2, scope),
         out / TABLE2_STEM,
-        f"Table 2: exploration metrics, mean ± std over seeds (budget {scope.budget}). "
-        f"{CONTROL_NOTE}",
+        out / TABLE2_TIDY,
+        f"{CAPTIONS['table2']} Budget {scope.budget}.",
+        notes,
     )
 
 
@@ -126,21 +136,29 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
             source = Path(results) / "probe" / env / f"{name}.png"
             if source.exists():
                 made += figures.copy_png(source, folder / f"probe_{name}_{env}")
+    if scope.offline_source:
+        run = Path(results) / "offline" / scope.offline_source
+        for name, stem in (("curves", "offline_curves"), ("recon", "offline_recon")):
+            if (run / f"{name}.png").exists():
+                made += figures.copy_png(run / f"{name}.png", folder / stem)
     return made
 
 
 def run_report(results: Path, scope: Scope, out: Path) -> Path:
-    figures_made = sorted((out / "figures").glob("*.png"))
     text = report.render(
-        scope,
-        _read(out / "data" / "runs.csv"),
-        pd.read_csv(out / TABLE1_STEM.with_suffix(".csv")),
-        pd.read_csv(out / TABLE2_STEM.with_suffix(".csv")),
-        _read(out / "data" / "recon_errors.csv"),
-        probe.markdown(
-            _read(out / PROBE_STEM.with_suffix(".csv")), _read(out / "data" / "probe_runs.csv")
+        report.Inputs(
+            scope=scope,
+            runs=_read(out / "data" / "runs.csv"),
+            table1=pd.read_csv(out / TABLE1_TIDY),
+            table2=pd.read_csv(out / TABLE2_TIDY),
+            recon=_read(out / "data" / "recon_errors.csv"),
+            probe=probe.markdown(
+                _read(out / PROBE_STEM.with_suffix(".csv")),
+                _read(out / "data" / "probe_runs.csv"),
+            ),
+            offline=(out / OFFLINE_STEM.with_suffix(".md")).read_text().splitlines(),
+            figures=sorted((out / "figures").glob("*.png")),
         ),
-        figures_made,
         out,
     )
     path = out / "REPORT.md"

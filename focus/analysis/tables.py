@@ -1,6 +1,7 @@
-"""Tables 1 and 2 in the paper's layout (agents x tasks; envs x agents x metrics), each as
-CSV (tidy, with the paper's number beside ours), Markdown and LaTeX. The random control is
-one more row, with no paper number."""
+"""Tables 1 and 2: the tidy form (every cell of the paper's table, the paper's number beside
+ours, and why a cell is empty) for tools, and the paper's layout (agents x tasks; a block per
+env, agents x metrics) of what ran, cells `ours ± sd (paper)`, in Markdown and LaTeX. The
+random control is one more row, with no paper number (—)."""
 
 from __future__ import annotations
 
@@ -81,36 +82,73 @@ def table2(metrics: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _display(row: pd.Series) -> str:
-    if row["status"] == "ok":
-        return _cell(row["mean"], row["std"])
-    return NOT_APPLICABLE if row["status"] == "not applicable" else "n/a"
+def cell(row: pd.Series) -> str:
+    """`ours ± sd (paper)`: ours over the seeds, the paper's number (— where it has none)."""
+    if row["status"] == "not applicable":
+        return NOT_APPLICABLE
+    paper = "—" if math.isnan(row["paper"]) else f"{row['paper']:g}"
+    ours = _cell(row["mean"], row["std"]) if row["status"] == "ok" else "n/a"
+    return f"{ours} ({paper})"
 
 
-def table1_layout(tidy: pd.DataFrame) -> pd.DataFrame:
-    """Agents x tasks, 'mean ± std' (ours)."""
-    layout = tidy.assign(cell=tidy.apply(_display, axis=1))
+def _rows(scope: Scope) -> list[str]:
+    return [a for a in published.ROWS if a in scope.explorers]
+
+
+def table1_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
+    """Agents (and the control) x the tasks of the envs that ran, `ours ± sd (paper)`."""
+    ran = tidy[tidy["env"].isin(scope.envs) & tidy["agent"].isin(scope.explorers)]
+    layout = ran.assign(cell=ran.apply(cell, axis=1))
     wide = layout.pivot(index="agent", columns="column", values="cell")
-    wide = wide.loc[list(published.ROWS), list(published.TABLE1_TASKS.values())]
+    columns = [c for (env, _), c in published.TABLE1_TASKS.items() if env in scope.envs]
+    wide = wide.loc[_rows(scope), columns]
     wide.index = [published.AGENT_LABELS[a] for a in wide.index]
     wide.index.name = "agent"
     return wide
 
 
-def table2_layout(tidy: pd.DataFrame) -> pd.DataFrame:
-    """(env, agent) x metrics, 'mean ± std' (ours)."""
-    layout = tidy.assign(cell=tidy.apply(_display, axis=1))
+def table2_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
+    """The paper's layout: a block per env that ran, a row per agent (and the control), a
+    column per metric; `ours ± sd (paper)`; the env named on its block's first row."""
+    ran = tidy[tidy["env"].isin(scope.envs) & tidy["agent"].isin(scope.explorers)]
+    layout = ran.assign(cell=ran.apply(cell, axis=1))
     wide = layout.pivot(index=["env", "agent"], columns="metric", values="cell")
-    order = [(e, a) for e in published.TABLE2_ENVS for a in published.ROWS]
-    wide = wide.loc[order, list(published.TABLE2_METRICS)]
+    envs = [e for e in published.TABLE2_ENVS if e in scope.envs]
+    wide = wide.loc[[(e, a) for e in envs for a in _rows(scope)], list(published.TABLE2_METRICS)]
     wide.index = pd.MultiIndex.from_tuples(
-        [(published.TABLE2_ENVS[e], published.AGENT_LABELS[a]) for e, a in wide.index],
+        [
+            (published.TABLE2_ENVS[e] if k == 0 else "", published.AGENT_LABELS[a])
+            for e in envs
+            for k, a in enumerate(_rows(scope))
+        ],
         names=["env", "agent"],
     )
     return wide
 
 
-def _markdown(wide: pd.DataFrame) -> str:
+def not_run(scope: Scope) -> list[str]:
+    """One sentence per env, agent or control of the paper's tables that this pipeline
+    config does not run: what is missing and how to add it."""
+    lines = []
+    for env, label in published.TABLE2_ENVS.items():
+        if env not in scope.envs:
+            lines.append(f"{label} (`{env}`) did not run: {scope.missing_env(env)}")
+    for agent in published.AGENTS:
+        if agent not in scope.agents:
+            lines.append(
+                f"{published.AGENT_LABELS[agent]} did not run: add `{agent}` to `agents:` in "
+                "the pipeline config."
+            )
+    if published.CONTROL not in scope.controls:
+        lines.append(
+            f"{published.AGENT_LABELS[published.CONTROL]} did not run: add "
+            f"`{published.CONTROL}` to `controls:` in the pipeline config."
+        )
+    return lines
+
+
+def markdown(wide: pd.DataFrame) -> str:
+    """A table in the paper's layout as Markdown."""
     index_names = [n or "" for n in wide.index.names]
     header = [*index_names, *map(str, wide.columns)]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -122,7 +160,8 @@ def _markdown(wide: pd.DataFrame) -> str:
 
 def _latex(wide: pd.DataFrame, caption: str) -> str:
     def esc(text: str) -> str:
-        return str(text).replace("_", r"\_").replace("±", r"$\pm$").replace("&", r"\&")
+        text = str(text).replace("_", r"\_").replace("±", r"$\pm$").replace("&", r"\&")
+        return text.replace("`", "").replace("—", "---")
 
     levels = wide.index.nlevels
     spec = "l" * levels + "r" * len(wide.columns)
@@ -136,15 +175,30 @@ def _latex(wide: pd.DataFrame, caption: str) -> str:
         " & ".join(esc(h) for h in header) + r" \\",
         r"\midrule",
     ]
-    for key, row in wide.iterrows():
+    for number, (key, row) in enumerate(wide.iterrows()):
         keys = key if isinstance(key, tuple) else (key,)
+        if number and levels > 1 and keys[0]:
+            lines.append(r"\midrule")  # a new env's block
         lines.append(" & ".join(esc(c) for c in [*keys, *row.tolist()]) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}", ""]
     return "\n".join(lines)
 
 
-def write_table(tidy: pd.DataFrame, wide: pd.DataFrame, stem: Path, caption: str) -> None:
+def write_table(
+    tidy: pd.DataFrame,
+    wide: pd.DataFrame,
+    stem: Path,
+    tidy_path: Path,
+    caption: str,
+    notes: list[str],
+) -> None:
+    """The tidy form (every cell of the paper's table, with its status) to `tidy_path`; the
+    paper's layout, of what ran, to `stem`.md and `stem`.tex, the notes under the caption."""
     stem.parent.mkdir(parents=True, exist_ok=True)
-    tidy.to_csv(stem.with_suffix(".csv"), index=False)
-    stem.with_suffix(".md").write_text(f"{caption}\n\n{_markdown(wide)}")
-    stem.with_suffix(".tex").write_text(_latex(wide, caption))
+    tidy_path.parent.mkdir(parents=True, exist_ok=True)
+    tidy.to_csv(tidy_path, index=False)
+    below = "".join(f"- {line}\n" for line in notes)
+    stem.with_suffix(".md").write_text(
+        f"{caption}\n\n{markdown(wide)}" + (f"\n{below}" if below else "")
+    )
+    stem.with_suffix(".tex").write_text(_latex(wide, " ".join([caption, *notes])))

@@ -16,7 +16,7 @@ rule adapt:
         budget=BUDGET,
     log:
         f"{RESULTS}/logs/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
-    threads: TRAIN["threads"]
+    threads: TRAIN_THREADS
     resources:
         gpu=TRAIN["gpus"],
         mem_mb=TRAIN["mem_mb"],

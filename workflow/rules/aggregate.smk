@@ -1,10 +1,12 @@
 rule aggregate:
-    """Run directories -> tidy data and Tables 1 and 2 (CSV, Markdown, LaTeX)."""
+    """Run directories -> tidy data (data/) and Tables 1 and 2 in the paper's layout (Markdown,
+    LaTeX), the probe's and the offline world models' tables."""
     input:
         scope=rules.scope.output[0],
         runs=explore_targets() + adapt_targets() + dense_targets(),
         recon=recon_targets(),
         probe=probe_targets(),
+        offline=offline_targets(),
         code=ANALYSIS_CODE,
     output:
         data=multiext(
@@ -18,15 +20,19 @@ rule aggregate:
             "recon_errors.csv",
             "probe_metrics.csv",
             "probe_runs.csv",
+            "offline_metrics.csv",
+            "table1_sparse_found.csv",
+            "table2_exploration.csv",
         ),
         probe=multiext(f"{REPORTS}/tables/probe", ".csv", ".md"),
+        offline=multiext(f"{REPORTS}/tables/offline", ".csv", ".md"),
         table1=report(
-            multiext(f"{REPORTS}/tables/table1_sparse_found", ".csv", ".md", ".tex"),
+            multiext(f"{REPORTS}/tables/table1_sparse_found", ".md", ".tex"),
             caption="../report/table1.rst",
             category="Tables",
         ),
         table2=report(
-            multiext(f"{REPORTS}/tables/table2_exploration", ".csv", ".md", ".tex"),
+            multiext(f"{REPORTS}/tables/table2_exploration", ".md", ".tex"),
             caption="../report/table2.rst",
             category="Tables",
         ),

@@ -22,7 +22,7 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             budget=BUDGET,
         log:
             f"{RESULTS}/logs/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
-        threads: TRAIN["threads"]
+        threads: TRAIN_THREADS
         resources:
             gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],
             mem_mb=TRAIN["mem_mb"],

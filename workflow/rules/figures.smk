@@ -1,8 +1,6 @@
-FIGURES = ["dense_tasks", "adaptation", "exploration_over_time"]
-
-
 rule figures:
-    """The paper's figures, PNG and PDF: mean ± standard error over seeds against frames."""
+    """The paper's figures and the probe's, the reconstructions' and the offline world
+    models', PNG and PDF; each kind has the caption REPORT.md gives it."""
     input:
         scope=rules.scope.output[0],
         data=rules.aggregate.output.data,
@@ -12,31 +10,37 @@ rule figures:
             env=config["probe"]["envs"],
             name=["curves", "grid"],
         ),
+        offline=offline_targets(),
         code=ANALYSIS_CODE,
     output:
-        curves=report(
-            expand(f"{REPORTS}/figures/{{name}}.{{ext}}", name=FIGURES, ext=["png", "pdf"]),
-            caption="../report/figures.rst",
+        exploration=report(
+            figure_files(["exploration_over_time"]),
+            caption="../report/exploration_over_time.rst",
             category="Figures",
+        ),
+        adaptation=report(
+            figure_files(["adaptation"]), caption="../report/adaptation.rst", category="Figures"
+        ),
+        dense=report(
+            figure_files(["dense_tasks"]), caption="../report/dense_tasks.rst", category="Figures"
         ),
         recon=report(
-            expand(
-                f"{REPORTS}/figures/reconstructions_{{env}}.{{ext}}",
-                env=config["recon"]["envs"],
-                ext=["png", "pdf"],
-            ),
+            figure_files([f"reconstructions_{env}" for env in config["recon"]["envs"]]),
             caption="../report/reconstructions.rst",
-            category="Figures",
+            category="Reconstructions",
         ),
-        probe=report(
-            expand(
-                f"{REPORTS}/figures/probe_{{name}}_{{env}}.{{ext}}",
-                env=config["probe"]["envs"],
-                name=["curves", "grid"],
-                ext=["png", "pdf"],
-            ),
-            caption="../report/probe.rst",
+        probe_curves=report(
+            figure_files([f"probe_curves_{env}" for env in config["probe"]["envs"]]),
+            caption="../report/probe_curves.rst",
             category="Probe",
+        ),
+        probe_grid=report(
+            figure_files([f"probe_grid_{env}" for env in config["probe"]["envs"]]),
+            caption="../report/probe_grid.rst",
+            category="Probe",
+        ),
+        offline=report(
+            figure_files(OFFLINE_FIGURES), caption="../report/offline.rst", category="Offline"
         ),
     params:
         results=lambda wildcards, input: os.path.dirname(input.scope),

@@ -42,7 +42,7 @@ if OFFLINE:
             source=OFFLINE["source"],
         log:
             f"{RESULTS}/logs/offline/segment_{OFFLINE['source']}.log",
-        threads: TRAIN["threads"]
+        threads: ONE_PROCESS
         resources:
             gpu=TRAIN["gpus"] if OFFLINE["source"] == "sam2" else 0,
             mem_mb=TRAIN["mem_mb"],
@@ -68,7 +68,7 @@ if OFFLINE:
             source=OFFLINE["source"],
         log:
             f"{RESULTS}/logs/offline/offline_{OFFLINE['source']}.log",
-        threads: TRAIN["threads"]
+        threads: ONE_PROCESS
         resources:
             gpu=TRAIN["gpus"],
             mem_mb=TRAIN["mem_mb"],

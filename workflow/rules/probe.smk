@@ -38,7 +38,7 @@ rule probe:
         budget=BUDGET,
     log:
         f"{RESULTS}/logs/probe/{{env}}.log",
-    threads: TRAIN["threads"]
+    threads: ONE_PROCESS
     resources:
         gpu=TRAIN["gpus"],
         mem_mb=TRAIN["mem_mb"],

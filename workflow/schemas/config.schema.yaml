@@ -9,7 +9,16 @@ definitions:
   # (focus.agents.config.AGENT_NAMES and CONTROL), so that list is the only one.
   agent: {type: string, description: "an agent of focus.agents.config.AGENT_NAMES"}
   control: {type: string, description: "explore stage only: no model, no updates"}
-  resources:
+  # A training job's threads come from its budget's envs (EnvsConfig.cores), not from here.
+  train_resources:
+    type: object
+    additionalProperties: false
+    required: [gpus, mem_mb, runtime]
+    properties:
+      gpus: {type: integer, minimum: 0}
+      mem_mb: {type: integer, minimum: 1}
+      runtime: {type: integer, minimum: 1, description: minutes}
+  light_resources:
     type: object
     additionalProperties: false
     required: [gpus, mem_mb, runtime, threads]
@@ -70,5 +79,5 @@ properties:
     additionalProperties: false
     required: [train, light]
     properties:
-      train: {$ref: "#/definitions/resources"}
-      light: {$ref: "#/definitions/resources"}
+      train: {$ref: "#/definitions/train_resources"}
+      light: {$ref: "#/definitions/light_resources"}
