@@ -20,6 +20,8 @@ TRAINING_CODE = (
     "files/*.py",
     "nets/*.py",
     "runner/*.py",
+    "probe/config.py",  # the budget's run settings compose the probe's and offline path's
+    "offline/config.py",
 )
 
 

@@ -24,7 +24,7 @@ _ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
 def pytest_configure(config: pytest.Config) -> None:
     workers = os.environ.get("PYTEST_XDIST_WORKER_COUNT")
     if workers:  # a pytest-xdist worker (make test): the workers share the cores, one each
-        threads = str(max(1, (os.cpu_count() or 1) // int(workers)))
+        threads = str(max(1, len(os.sched_getaffinity(0)) // int(workers)))
         os.environ.setdefault("OMP_NUM_THREADS", threads)  # read when torch is first imported
         os.environ.setdefault("MKL_NUM_THREADS", threads)
     ms_assets.write_all(_ASSET_ROOT / "data")

@@ -191,7 +191,6 @@ def test_snakemake_report_has_the_reports_captions():
     folder = ROOT / "workflow" / "report"
     rules = "".join(p.read_text() for p in (ROOT / "workflow" / "rules").glob("*.smk"))
     named = set(re.findall(r'caption="\.\./report/([a-z_0-9]+)\.rst"', rules))
-    named |= set(re.findall(r'caption=f"\.\./report/\{stem\}\.rst"', rules))
     assert named == {p.stem for p in folder.glob("*.rst")}
     for path in folder.glob("*.rst"):
         if path.stem == "offline":
@@ -250,5 +249,16 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     stages.run_aggregate(one / "results", scope, one / "reports")
     stages.run_figures(one / "results", scope, one / "reports")
     report = stages.run_report(one / "results", scope, one / "reports").read_text()
-    assert "| Red cube | FOCUS | +0.150 (one seed) | +0.300 (one seed) |" in report
-    assert "|  | Dreamer | +0.050 (one seed) | +0.100 (one seed) |" in report
+    assert "no spread to compare with: one seed, so no verdict." in report
+    assert "| Red cube | FOCUS | +0.150 | +0.300 |" in report
+    assert "|  | Dreamer | +0.050 | +0.100 |" in report
+
+
+def test_latex_escapes_every_special_character():
+    from focus.analysis.tables import _latex
+
+    wide = pd.DataFrame({"contact": ["0.10 ± 0.07 (—)"]}, index=pd.Index(["P2E"], name="agent"))
+    text = _latex(wide, r"50% of $x_1 & #{a}~^\ `cmd`")
+    caption = r"50\% of \$x\_1 \& \#\{a\}\textasciitilde{}\textasciicircum{}\textbackslash{} cmd"
+    assert rf"\caption{{{caption}}}" in text
+    assert r"P2E & 0.10 $\pm$ 0.07 (---) \\" in text

@@ -165,3 +165,18 @@ def test_env_counts_are_range_checked_and_rounds_must_divide_the_schedules():
         check_rounds(load_run_config("paper", {"envs": {"num": 3}}), lift)
     with pytest.raises(ConfigError, match=r"seed_frames=4002 is not a multiple of 20 frames"):
         check_rounds(load_run_config("paper", {"seed_frames": 4002}), lift)
+
+
+def test_a_training_job_declares_the_cores_it_keeps_busy():
+    """Env workers and the loop; for an agent that learns, the learner thread (overlap) and
+    the evaluation workers it opens (at most eval_episodes); the serial loop is one process."""
+    from focus.runner.config import load_run_config
+
+    paper = load_run_config("paper")  # 10 env workers, 5 evaluation workers, overlap
+    assert (paper.job_cores(learns=True), paper.job_cores(learns=False)) == (17, 11)
+    fewer = load_run_config("paper", {"eval_episodes": 2})
+    assert fewer.job_cores(learns=True) == 14
+    serial = load_run_config("quick", {"envs": {"num": 1, "overlap": False, "eval_workers": 0}})
+    assert (serial.job_cores(learns=True), serial.job_cores(learns=False)) == (1, 1)
+    lockstep = load_run_config("ci", {"envs": {"overlap": False}})  # 2 workers, no threads
+    assert lockstep.job_cores(learns=True) == 3

@@ -76,19 +76,21 @@ def probe_runs(results: Path) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns)
 
 
-def offline_metrics(results: Path) -> pd.DataFrame:
-    """Every score of the offline world models (`results/offline/<source>/metrics.csv`, the
-    probe's format; `env` is the dataset's name)."""
-    paths = sorted(Path(results).glob("offline/*/metrics.csv"))
-    if not paths:
+def offline_metrics(results: Path, source: str | None) -> pd.DataFrame:
+    """Every score of the offline world models of the pipeline config's mask `source`
+    (`results/offline/<source>/metrics.csv`, the probe's format; `env` is the dataset's
+    name); none without a source."""
+    paths = [p for p in [Path(results) / "offline" / str(source) / "metrics.csv"] if p.exists()]
+    if source is None or not paths:
         return pd.DataFrame(columns=METRIC_FIELDS)
     return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
 
 
-def offline_runs(results: Path) -> pd.DataFrame:
-    """One row per finished offline run: dataset name, mask source, updates, windows."""
+def offline_runs(results: Path, source: str | None) -> pd.DataFrame:
+    """The finished offline run of mask `source`: dataset name, source, updates, windows."""
     rows = []
-    for path in sorted(Path(results).glob("offline/*/summary.json")):
+    summaries = [Path(results) / "offline" / str(source) / "summary.json"] if source else []
+    for path in (p for p in summaries if p.exists()):
         summary = json.loads(path.read_text())
         rows.append(
             {

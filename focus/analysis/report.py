@@ -30,15 +30,16 @@ class Inputs:
     figures: list[Path]  # the PNGs under figures/
 
 
-def _versus_control(agent: pd.Series, control: pd.Series) -> str:
-    """The agent's mean minus the control's, and whether it exceeds the spread over seeds."""
+def _versus_control(agent: pd.Series, control: pd.Series, seeds: int) -> str:
+    """The agent's mean minus the control's, and whether it exceeds the spread over seeds
+    (`seeds`: the pipeline config's; a cell with fewer says so)."""
     if agent["status"] == "not applicable":
         return "-"
     if agent["status"] != "ok" or control["status"] != "ok":
         return "n/a"
     difference = agent["mean"] - control["mean"]
     if min(agent["seeds"], control["seeds"]) < 2:
-        return f"{difference:+.3f} (one seed)"
+        return f"{difference:+.3f}" + (" (one seed)" if seeds > 1 else "")
     spread = agent["std"] + control["std"]
     if difference > spread:
         return f"{difference:+.3f} > {spread:.3f} **above**"
@@ -50,10 +51,14 @@ def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
     if published.CONTROL not in scope.controls:
         return [*lines, "No random control in this pipeline config."]
     agents = [a for a in published.AGENTS if a in scope.agents]
+    spread = (
+        "no spread to compare with: one seed, so no verdict"
+        if len(scope.seeds) < 2
+        else "the spread it must exceed to be **above** (the two standard deviations added)"
+    )
     lines += [
         "Each agent's mean minus the control's (Table 2's metrics, same envs, seeds and "
-        "budget), and the spread it must exceed to be **above** (the two standard deviations "
-        "added); one seed gives no spread.",
+        f"budget), and {spread}.",
         "",
         "| env | agent | " + " | ".join(published.TABLE2_METRICS) + " |",
         "|---|---|" + "---|" * len(published.TABLE2_METRICS),
@@ -62,7 +67,11 @@ def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
     for env in (e for e in published.TABLE2_ENVS if e in scope.envs):
         for k, agent in enumerate(agents):
             verdicts = [
-                _versus_control(cells.loc[(env, agent, m)], cells.loc[(env, published.CONTROL, m)])
+                _versus_control(
+                    cells.loc[(env, agent, m)],
+                    cells.loc[(env, published.CONTROL, m)],
+                    len(scope.seeds),
+                )
                 for m in published.TABLE2_METRICS
             ]
             label = published.TABLE2_ENVS[env] if k == 0 else ""

@@ -59,7 +59,9 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
     (out / PROBE_STEM.with_suffix(".md")).write_text(
         "\n".join(probe.markdown(probe_table, probe_runs)) + "\n"
     )
-    offline_metrics, offline_runs = probe.offline_metrics(results), probe.offline_runs(results)
+    source = scope.offline_source
+    offline_metrics = probe.offline_metrics(results, source)
+    offline_runs = probe.offline_runs(results, source)
     offline_metrics.to_csv(data / "offline_metrics.csv", index=False)
     offline_table = probe.probe_table(offline_metrics)
     offline_table.to_csv(out / OFFLINE_STEM.with_suffix(".csv"), index=False)

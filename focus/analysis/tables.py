@@ -15,6 +15,22 @@ from focus.analysis.aggregate import over_seeds
 from focus.analysis.scope import Scope
 
 NOT_APPLICABLE = "-"
+# LaTeX's special characters (notes come from the pipeline config: any text), and ours.
+_LATEX = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "±": r"$\pm$",
+    "—": "---",
+    "`": "",
+}
 
 
 def _cell(mean: float, std: float) -> str:
@@ -160,8 +176,7 @@ def markdown(wide: pd.DataFrame) -> str:
 
 def _latex(wide: pd.DataFrame, caption: str) -> str:
     def esc(text: str) -> str:
-        text = str(text).replace("_", r"\_").replace("±", r"$\pm$").replace("&", r"\&")
-        return text.replace("`", "").replace("—", "---")
+        return "".join(_LATEX.get(char, char) for char in str(text))
 
     levels = wide.index.nlevels
     spec = "l" * levels + "r" * len(wide.columns)

@@ -44,14 +44,6 @@ class EnvsConfig:
     # to eval_episodes are used); 0: evaluations run on the training envs, between rounds.
     eval_workers: Annotated[int, Bounds(low=0, high=256)]
 
-    def cores(self) -> int:
-        """The cores a training job keeps busy (its Snakemake `threads`): one process for the
-        serial loop; else the env workers, the evaluation workers, the loop and, with
-        overlap, the learner thread."""
-        if self.num == 1 and not self.overlap:
-            return 1
-        return self.num + self.eval_workers + 1 + int(self.overlap)
-
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -73,6 +65,18 @@ class RunConfig:
     envs: EnvsConfig
     probe: ProbeConfig
     offline: OfflineConfig
+
+    def job_cores(self, learns: bool) -> int:
+        """The cores a training job keeps busy (its Snakemake `threads`): one process for
+        the serial loop; else the env workers and the loop and, for an agent that learns
+        (not the random control), the learner thread with overlap and the evaluation
+        workers it opens (`envs.eval_workers`, at most `eval_episodes`)."""
+        envs = self.envs
+        if envs.num == 1 and not envs.overlap:
+            return 1
+        if not learns:
+            return envs.num + 1
+        return envs.num + 1 + int(envs.overlap) + min(envs.eval_workers, self.eval_episodes)
 
 
 def budgets() -> list[str]:

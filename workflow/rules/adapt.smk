@@ -14,14 +14,15 @@ rule adapt:
         ),
         source=lambda wildcards, input: input.explored.rsplit("/", 1)[0],
         budget=BUDGET,
+        torch_threads=TORCH_THREADS,
     log:
         f"{RESULTS}/logs/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
-    threads: TRAIN_THREADS
+    threads: train_threads
     resources:
         gpu=TRAIN["gpus"],
         mem_mb=TRAIN["mem_mb"],
         runtime=TRAIN["runtime"],
     shell:
-        "OMP_NUM_THREADS={threads} focus adapt --env {wildcards.env} --agent {wildcards.agent} "
+        "OMP_NUM_THREADS={params.torch_threads} focus adapt --env {wildcards.env} --agent {wildcards.agent} "
         "--seed {wildcards.seed} --task {wildcards.task} --budget {params.budget} "
         "--from {params.source} --run-dir {params.run_dir} > {log} 2>&1"

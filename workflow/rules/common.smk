@@ -42,11 +42,20 @@ check_names("dense.agents", config["dense"]["agents"], AGENT_NAMES)
 check_names("controls", config["controls"], CONTROL_NAMES)
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
-# What a training job (explore, dense, adapt) keeps busy, from the budget's envs: so that
-# `--cores N` never runs more than N cores' worth of jobs. The probe, segment and offline jobs
-# are one process each.
-TRAIN_THREADS = load_run_config(BUDGET).envs.cores()
+# What a training job (explore, dense, adapt) keeps busy, from the budget's envs (a control
+# learns nothing: no learner, no evaluation workers), so that `--cores N` never runs more
+# than N cores' worth of jobs. The probe, segment and offline jobs are one process each.
+RUN_SETTINGS = load_run_config(BUDGET)
+
+
+def train_threads(wildcards):
+    return RUN_SETTINGS.job_cores(learns=wildcards.agent not in CONTROL_NAMES)
+
+
 ONE_PROCESS = 1
+# torch's threads in a training job's own process: its other cores belong to its workers
+# and its learner thread.
+TORCH_THREADS = 1
 
 # The code a stage runs: touching it reruns that stage and what follows, nothing else.
 # TRAIN_CODE is the list a run directory's fingerprint covers (focus/provenance.py), so a
@@ -57,13 +66,23 @@ TRAIN_CODE = [
     for path in training_code(Path(workflow.basedir) / "focus")
 ]
 ANALYSIS_CODE = sorted(glob.glob("focus/analysis/*.py"))
-PROBE_DATA_CODE = [
-    "focus/probe/__init__.py",
-    "focus/probe/dataset.py",
-    "focus/data/replay.py",
+# Every stage writes through focus/files/ and records focus/provenance.py's answer.
+FILES_CODE = sorted(glob.glob("focus/files/*.py") + ["focus/provenance.py"])
+# The budget's run settings: the runner's config, composing the probe's and offline path's.
+BUDGET_CODE = [
     "focus/runner/config.py",
     "focus/probe/config.py",
+    "focus/offline/config.py",
+    "focus/agents/config.py",
+    "focus/config.py",
 ]
+PROBE_DATA_CODE = sorted(
+    set(
+        ["focus/probe/__init__.py", "focus/probe/dataset.py", "focus/data/replay.py"]
+        + BUDGET_CODE
+        + FILES_CODE
+    )
+)
 PROBE_CODE = sorted(glob.glob("focus/probe/*.py"))
 
 
@@ -81,8 +100,14 @@ def world_model_configs(preset):
 PROBE_AGENT_CONFIGS = world_model_configs(PROBE_PRESET)
 OFFLINE_AGENT_CONFIGS = world_model_configs(OFFLINE_PRESET)
 MASK_CODE = sorted(
-    glob.glob("focus/masks/*.py") + glob.glob("focus/recordings/*.py") + ["focus/probe/metrics.py"]
+    glob.glob("focus/masks/*.py")
+    + glob.glob("focus/recordings/*.py")
+    + ["focus/probe/metrics.py"]
+    + FILES_CODE
 )
+# The recorder of a simulated robot dataset: the probe's scripted episodes, the recording's
+# description, its prompts and mask files.
+RECORD_CODE = sorted(set(PROBE_DATA_CODE + MASK_CODE + ["focus/offline/record.py"]))
 OFFLINE_CODE = sorted(set(TRAIN_CODE + PROBE_CODE + MASK_CODE + glob.glob("focus/offline/*.py")))
 # A recorded dataset to train on offline, when the pipeline config names one ({results}: RESULTS).
 OFFLINE = config.get("offline")

@@ -20,9 +20,10 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             stage=stage,
             run_dir=lambda wildcards, output: os.path.dirname(output[0]),
             budget=BUDGET,
+            torch_threads=TORCH_THREADS,
         log:
             f"{RESULTS}/logs/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
-        threads: TRAIN_THREADS
+        threads: train_threads
         resources:
             gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],
             mem_mb=TRAIN["mem_mb"],
@@ -30,6 +31,6 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
         # No loop variable in the command: Snakemake evaluates it when the job runs, after the
         # loop has ended (snakemake/snakemake#2832); the directives above are evaluated here.
         shell:
-            "OMP_NUM_THREADS={threads} focus {params.stage} --env {wildcards.env} "
+            "OMP_NUM_THREADS={params.torch_threads} focus {params.stage} --env {wildcards.env} "
             "--agent {wildcards.agent} --seed {wildcards.seed} --budget {params.budget} "
             "--run-dir {params.run_dir} > {log} 2>&1"

@@ -10,8 +10,7 @@ rule offline_record:
         RUN_CONFIG,
         "config/envs.yaml",
         ENV_CODE,
-        PROBE_DATA_CODE,
-        "focus/offline/record.py",
+        RECORD_CODE,
     output:
         f"{RESULTS}/recordings/{{env}}/recording.yaml",
     params:
