@@ -180,7 +180,7 @@ def test_figures_and_report(synthetic):
     images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     assert images and all((out / image).exists() for image in images)
     for stem in ("exploration_over_time", "adaptation", "dense_tasks", "offline_recon"):
-        assert f"![{stem}](figures/{stem}.png)\n\n*{CAPTIONS[stem]}*" in text
+        assert f"![{stem}](figures/{stem}.png)\n*{CAPTIONS[stem]}*" in text
     assert "| rs_stack | red | 10 | 0.750 / 0.250 | 0.0100 / 0.0200 / — | yes | yes |" in text
     assert _control_pixels(out / "figures" / "exploration_over_time.png") == 0  # no control runs
 

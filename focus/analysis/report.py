@@ -91,12 +91,8 @@ def _figure(figures: dict[str, Path], stem: str, caption: str, out_dir: Path) ->
     if path is None:
         return []
     relative = path.relative_to(out_dir) if path.is_relative_to(out_dir) else path
-    return [
-        f"![{stem}]({relative})",
-        "",
-        f"*{caption}* ([pdf]({relative.with_suffix('.pdf')}))",
-        "",
-    ]
+    pdf = relative.with_suffix(".pdf")
+    return [f"![{stem}]({relative})", f"*{caption}* ([pdf]({pdf}))", ""]
 
 
 def _recon_table(recon: pd.DataFrame) -> list[str]:
