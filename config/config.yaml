@@ -1,4 +1,4 @@
-# Default pipeline config, at the `quick` budget: the whole pipeline on a laptop CPU (~30 min
+# Default pipeline config, at the `quick` budget: the whole pipeline on a laptop CPU (31 min
 # on 2 cores), on the envs that need no downloaded assets, with the `small` agents. NOT the
 # paper's scale.
 # The base of the overlays config/ci.yaml and config/paper.yaml (`--configfile`).

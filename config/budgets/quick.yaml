@@ -13,8 +13,10 @@ checkpoint_every: 500
 log_every: 5
 replay_capacity: 100000
 keep_replay: true
-envs: {num: 2, overlap: true, eval_workers: 1}   # two worker processes; rounds of 2 episodes (500
-# frames); evaluations beside training on a worker of their own
+# The serial loop: one process a job, two jobs at once on 2 cores. make reproduce on a 2-core
+# machine, side by side: 31.0 min with it, 32.4 min with E = 2, overlap and an evaluation
+# worker, two such jobs at once (README: the pipeline's time).
+envs: {num: 1, overlap: false, eval_workers: 0}
 env_overrides: {}
 # World-model probe: scripted interaction episodes, FOCUS and Dreamer world models trained on
 # identical batches, scored on held-out episodes. A few minutes per env, to fit `make
