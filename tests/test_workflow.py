@@ -16,6 +16,7 @@ from helpers import pipeline_config
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.analysis import published
+from focus.analysis.captions import CAPTIONS
 from focus.runner.config import load_run_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -187,6 +188,12 @@ def test_ci_pipeline_end_to_end(tmp_path):
     assert report.count("did not run:") == 4  # rs_stack and the ManiSkill envs, a line each
     images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", report)
     assert len(images) == 6 and all((reports / image).exists() for image in images)
+    # Snakemake's HTML report: every figure and table, captioned as REPORT.md captions them.
+    html = tmp_path / "report.html"
+    _snakemake("--report", str(html), *where)
+    text = html.read_text()
+    for name in ("exploration_over_time", "adaptation", "dense_tasks", "probe_grid", "table2"):
+        assert CAPTIONS[name].split(" ±")[0] in text, name
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
     # (Snakemake compares content checksums, so a mere touch would not count).
