@@ -15,7 +15,7 @@ replay_capacity: 100000
 keep_replay: true
 # The serial loop: one process a job, two jobs at once on 2 cores. make reproduce on a 2-core
 # machine, one after the other: 31.0 min with it, 32.4 min with E = 2, overlap and an evaluation
-# worker, two such jobs at once (README: the pipeline's time).
+# worker, two such jobs at once; 37.9 min one such job at a time (README: The pipeline).
 envs: {num: 1, overlap: false, eval_workers: 0}
 env_overrides: {}
 # World-model probe: scripted interaction episodes, FOCUS and Dreamer world models trained on
