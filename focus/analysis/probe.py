@@ -80,17 +80,17 @@ def offline_metrics(results: Path, source: str | None) -> pd.DataFrame:
     """Every score of the offline world models of the pipeline config's mask `source`
     (`results/offline/<source>/metrics.csv`, the probe's format; `env` is the dataset's
     name); none without a source."""
-    paths = [p for p in [Path(results) / "offline" / str(source) / "metrics.csv"] if p.exists()]
-    if source is None or not paths:
+    path = Path(results) / "offline" / str(source) / "metrics.csv"
+    if source is None or not path.exists():
         return pd.DataFrame(columns=METRIC_FIELDS)
-    return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+    return pd.read_csv(path)
 
 
 def offline_runs(results: Path, source: str | None) -> pd.DataFrame:
     """The finished offline run of mask `source`: dataset name, source, updates, windows."""
     rows = []
-    summaries = [Path(results) / "offline" / str(source) / "summary.json"] if source else []
-    for path in (p for p in summaries if p.exists()):
+    path = Path(results) / "offline" / str(source) / "summary.json"
+    if source is not None and path.exists():
         summary = json.loads(path.read_text())
         rows.append(
             {

@@ -111,10 +111,15 @@ def _rows(scope: Scope) -> list[str]:
     return [a for a in published.ROWS if a in scope.explorers]
 
 
+def _ran(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
+    """The tidy rows of the envs and explorers that ran, each with its display cell."""
+    ran = tidy[tidy["env"].isin(scope.envs) & tidy["agent"].isin(scope.explorers)]
+    return ran.assign(cell=ran.apply(cell, axis=1))
+
+
 def table1_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     """Agents (and the control) x the tasks of the envs that ran, `ours ± sd (paper)`."""
-    ran = tidy[tidy["env"].isin(scope.envs) & tidy["agent"].isin(scope.explorers)]
-    layout = ran.assign(cell=ran.apply(cell, axis=1))
+    layout = _ran(tidy, scope)
     wide = layout.pivot(index="agent", columns="column", values="cell")
     columns = [c for (env, _), c in published.TABLE1_TASKS.items() if env in scope.envs]
     wide = wide.loc[_rows(scope), columns]
@@ -126,8 +131,7 @@ def table1_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
 def table2_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     """The paper's layout: a block per env that ran, a row per agent (and the control), a
     column per metric; `ours ± sd (paper)`; the env named on its block's first row."""
-    ran = tidy[tidy["env"].isin(scope.envs) & tidy["agent"].isin(scope.explorers)]
-    layout = ran.assign(cell=ran.apply(cell, axis=1))
+    layout = _ran(tidy, scope)
     wide = layout.pivot(index=["env", "agent"], columns="metric", values="cell")
     envs = [e for e in published.TABLE2_ENVS if e in scope.envs]
     wide = wide.loc[[(e, a) for e in envs for a in _rows(scope)], list(published.TABLE2_METRICS)]
