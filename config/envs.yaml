@@ -4,6 +4,11 @@ common:
   image_size: 64
   action_repeat: 2
   episode_steps: 125          # agent steps; 250 frames at action repeat 2
+  spawn_noise: {x: 0.0, y: 0.0, yaw: 0.0}  # uniform half-ranges (m, m, deg) around each spawn
+  # The `object_pos` observation (N x 3, table-centre metres): the simulator's body positions,
+  # or `masks`: each mask's centroid back-projected with depth, kept while the object shows
+  # at most `visible` of the most pixels it has shown this episode (focus/envs/positions.py).
+  object_pos: {source: simulator, visible: 0.4}
 
 robosuite:
   areas: {lo: 0.25, hi: 0.4, up_lo: 0.05}
@@ -17,6 +22,8 @@ robosuite:
   camera: {lookat: [-0.05, 0.0, 0.86], distance: 0.75, azimuth: 180.0, elevation: -45.0}
   visible_geom_groups: [1, 2]  # group 0 holds collision geoms
   max_scene_geoms: 2000
+  cube_half_size: null        # metres; null: robosuite's cubes (Lift 2-2.2 cm, Stack 2 and 2.5)
+  cube_rgba: null             # one plain RGBA per object; null: robosuite's wood textures
 
 maniskill:
   areas: {lo: 0.4, hi: 0.5, up_lo: 0.1}
@@ -27,6 +34,7 @@ maniskill:
   contact_force: 1.0e-3       # N: a finger-object contact force above this is a contact
   camera_name: base_camera
   camera_pose: {eye: [0.3, 0.15, 0.4], target: [-0.05, 0.0, 0.02]}
+  camera_fov: null            # degrees; null: ManiSkill's camera (about 90)
   reward_mode: normalized_dense
   dense_reward: null          # TurnFaucet only (ms_faucet)
 
@@ -36,12 +44,14 @@ envs:
     task_id: Lift
     objects: [cube]
     spawn_xy: [[0.0, 0.0]]    # metres from the table centre
+    spawn_yaw: [0.0]          # degrees
     tasks: {push: right}
   rs_stack:
     simulator: robosuite
     task_id: Stack
     objects: [cubeA, cubeB]   # red, green
     spawn_xy: [[0.0, -0.06], [0.0, 0.06]]
+    spawn_yaw: [0.0, 0.0]
     tasks: {lift: up}
   ms_faucet:
     simulator: maniskill
@@ -49,6 +59,7 @@ envs:
     objects: [faucet_handle]
     model_id: "5007"          # PartNet-Mobility faucet
     spawn_xy: [[0.0, 0.0]]
+    spawn_yaw: [0.0]
     tasks: {turn: success}
     # ManiSkill 3.0.1's TurnFaucet has no dense reward: ManiSkill2's shaped one (the paper's),
     # rebuilt in focus/envs/faucet_reward.py, with ManiSkill2's scales and weights.
@@ -61,6 +72,7 @@ envs:
     objects: [banana]
     model_id: 011_banana
     spawn_xy: [[0.0, 0.0]]
+    spawn_yaw: [0.0]
     tasks: {push: right, lift: up}
   ms_can:
     simulator: maniskill
@@ -68,4 +80,5 @@ envs:
     objects: [master_chef_can]
     model_id: 002_master_chef_can
     spawn_xy: [[0.0, 0.0]]
+    spawn_yaw: [0.0]
     tasks: {push: right, lift: up}

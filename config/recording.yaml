@@ -9,6 +9,12 @@ depth: true                  # read depth (metres); false: the model's depth cha
 proprio_keys: [robot0_eef_pos, robot0_eef_quat, robot0_gripper_qpos]  # robomimic low-dim obs, concatenated
 objects: []                  # the objects' names, in the order of their masks (0..N-1; N background)
 heldout_episodes: 1          # the last episodes (in the data's order) are only scored on
+# The camera as a pinhole in the table-centre frame (metres), for each object's position from
+# its masks and depth (the `code` protocol's world models need them; focus/geometry.py):
+# {position: [x, y, z], rotation: 3 rows of camera-to-world (columns: right, down, forward),
+#  intrinsics: [fx, fy, cx, cy] in pixels, image_size: [height, width]}; null: none.
+camera_model: null
+object_pos_visible: 0.4      # a position updates above this fraction of the most pixels seen
 masks:                       # the `given` source: masks already in the data
   key: null                  # robomimic: obs/<key>; npz: <key>; null: the data has none
   ids: null                  # object i's label in the data; null: labels are already 0..N-1

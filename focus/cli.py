@@ -10,6 +10,20 @@ from pathlib import Path
 from focus.errors import FocusError
 
 
+def _protocol(args: argparse.Namespace):
+    from focus.protocols import load_protocol
+
+    return load_protocol(args.protocol)
+
+
+def _env_overrides(args: argparse.Namespace, cfg) -> dict:
+    """The env's settings of the protocol, then the budget's."""
+    from focus.config import union
+    from focus.envs.config import protocol_overrides
+
+    return union(protocol_overrides(_protocol(args), args.env), cfg.env_overrides)
+
+
 def _check_env(args: argparse.Namespace) -> None:
     from focus.envs.check import check_env
 
@@ -79,6 +93,7 @@ def _train(args: argparse.Namespace) -> None:
             source=Path(args.source) if getattr(args, "source", None) else None,
             run_overrides=_parse_overrides(args.set),
             agent_overrides=_parse_overrides(args.agent_set),
+            protocol=args.protocol,
         )
     )
     print(f"{args.command} done: {summary['frames']} frames, {summary['episodes']} episodes")
@@ -103,14 +118,15 @@ def _recon(args: argparse.Namespace) -> None:
 def _run_config(args: argparse.Namespace):
     from focus.runner.config import load_run_config
 
-    return load_run_config(args.budget, _parse_overrides(args.set))
+    return load_run_config(args.budget, _parse_overrides(args.set), _protocol(args))
 
 
 def _probe_data(args: argparse.Namespace) -> None:
     from focus.probe.dataset import record_dataset
 
     cfg = _run_config(args)
-    manifest = record_dataset(args.env, cfg.probe, Path(args.out), args.seed, cfg.env_overrides)
+    overrides = _env_overrides(args, cfg)
+    manifest = record_dataset(args.env, cfg.probe, Path(args.out), args.seed, overrides)
     counts = {split: len(eps) for split, eps in manifest["episodes"].items()}
     print(f"probe data {args.env}: {counts} episodes in {args.out}")
 
@@ -127,6 +143,7 @@ def _probe(args: argparse.Namespace) -> None:
         args.seed,
         cfg.log_every,
         _parse_overrides(args.agent_set),
+        _protocol(args),
     )
     rates = ", ".join(f"{m} {s:.3f} s" for m, s in summary["seconds_per_update"].items())
     print(f"probe {args.env}: {summary['updates']} updates ({rates} per update) in {args.out}")
@@ -137,7 +154,7 @@ def _offline_record(args: argparse.Namespace) -> None:
 
     cfg = _run_config(args)
     record = cfg.offline.record
-    record_robot_dataset(args.env, record, Path(args.out), args.seed, cfg.env_overrides)
+    record_robot_dataset(args.env, record, Path(args.out), args.seed, _env_overrides(args, cfg))
     episodes = record.train_episodes + record.heldout_episodes
     print(f"recorded {args.env}: {episodes} episodes (robomimic HDF5, no masks) in {args.out}")
 
@@ -165,6 +182,7 @@ def _offline(args: argparse.Namespace) -> None:
         args.seed,
         cfg.log_every,
         _parse_overrides(args.agent_set),
+        _protocol(args),
     )
     print(f"offline {summary['name']}: {summary['updates']} updates; figure in {args.out}")
 
@@ -206,9 +224,19 @@ def _add_training(sub, stage: str, help_text: str) -> None:
     parser.add_argument("--task", help="sparse task for the task reward (default: the env's first)")
     parser.add_argument("--set", action="append", default=[], help="budget KEY=VALUE")
     parser.add_argument("--agent-set", action="append", default=[], help="agent KEY=VALUE")
+    _add_protocol(parser)
     if stage == "adapt":
         parser.add_argument("--from", dest="source", required=True, help="exploration run dir")
     parser.set_defaults(run=_train)
+
+
+def _add_protocol(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--protocol",
+        default="text",
+        help="config/protocols/<protocol>.yaml: text (the paper's text) or code (the "
+        "authors' public code); docs/fidelity.md",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -258,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
         probe_parser.add_argument("--seed", type=int, default=0)
         probe_parser.add_argument("--budget", default="quick", help="config/budgets/<budget>.yaml")
         probe_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
+        _add_protocol(probe_parser)
         probe_parser.set_defaults(run=run)
 
     record = sub.add_parser(
@@ -282,6 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
             "--budget", default="quick", help="config/budgets/<budget>.yaml"
         )
         offline_parser.add_argument("--set", action="append", default=[], help="KEY=VALUE")
+        _add_protocol(offline_parser)
         offline_parser.set_defaults(run=run)
 
     summary = sub.add_parser("probe-summary", help="probe table and pictures of finished probes")

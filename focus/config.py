@@ -74,6 +74,18 @@ def merge(base: dict[str, Any], overrides: dict[str, Any], where: str = "") -> d
     return merged
 
 
+def union(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
+    """`base` with `extra` applied recursively, new keys allowed (overlays of overlays, checked
+    when the result is merged into a config)."""
+    merged = copy.deepcopy(base)
+    for key, value in extra.items():
+        if isinstance(merged.get(key), dict) and isinstance(value, dict):
+            merged[key] = union(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
 def _coerce(kind: Any, value: Any, where: str) -> Any:
     origin = typing.get_origin(kind)
     if origin is Annotated:

@@ -18,8 +18,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "focus"
 # Lowest first. The packages of one layer do not import each other.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors",),
-    ("config", "provenance"),
-    ("files",),  # run directories, checkpoint files, logs: for every stage
+    ("config", "provenance", "geometry"),  # geometry: cameras, positions from masks
+    ("files", "protocols"),  # files: run directories, checkpoints, logs; protocols: overlays
     ("envs", "nets", "data", "recordings"),
     ("agents",),
     ("probe",),  # the world-model probe

@@ -6,6 +6,10 @@ precision: auto
 compile: false
 batch_size: 32
 batch_length: 32
+depth: true                   # RGB-D in and out (tex L411, L415)
+symlog_vectors: false
+# Each object's 3-D position (the env's `object_pos`): not in the paper's text.
+object_pos: {encoder: false, decoder: false, object_heads: false}
 encoder:
   cnn_depth: 48
   cnn_kernels: [4, 4, 4, 4]
@@ -17,8 +21,10 @@ decoder:
   cnn_kernels: [5, 5, 6, 6]
 objects:
   extractor: {layers: 3, units: 512}
+  extractor_act: elu
   latent: 512
   decoder_depth: 72
+  decoder_linear: true
 heads: {layers: 4, units: 400}
 reward_grad: true
 loss:
@@ -30,10 +36,12 @@ loss:
   reward: 1.0
   mask: 1.0
   object_recon: 1.0
+  object_pos: 1.0
 model_opt: {lr: 3.0e-4, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6}
 ac:
   actor: {layers: 4, units: 400}
   critic: {layers: 4, units: 400}
+  std_form: dreamerv2
   min_std: 0.1
   max_std: 1.0
   entropy_task: 1.0e-4

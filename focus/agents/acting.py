@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from focus.agents.actor_critic import ActorCritic
-from focus.agents.world_model import OBS_KEYS, WorldModel
+from focus.agents.world_model import WorldModel
 from focus.nets.dists import TruncNormalActor
 from focus.nets.rssm import State
 
@@ -48,7 +48,7 @@ class ActingNets(nn.Module):
         self.encoder, self.rssm = wm.encoder, wm.rssm
         self.task_actor = task.actor
         self.expl_actor = None if expl is None else expl.actor
-        self.std_range = task.cfg.min_std, task.cfg.max_std
+        self.std = task.cfg.min_std, task.cfg.max_std, task.cfg.std_form
         self.action_dim = action_dim
         self.amp_dtype = amp_dtype
         self.stream: torch.cuda.Stream | None = None  # a copy's own, on CUDA
@@ -110,7 +110,7 @@ class ActingNets(nn.Module):
         generator: torch.Generator | None,
     ) -> tuple[np.ndarray, PolicyState]:
         device = self.device
-        data = {k: torch.as_tensor(obs[k], device=device) for k in OBS_KEYS}
+        data = {k: torch.as_tensor(obs[k], device=device) for k in self.encoder.keys}
         single = data["rgb"].ndim == 3
         if single:
             data = {k: v[None] for k, v in data.items()}
@@ -124,11 +124,11 @@ class ActingNets(nn.Module):
             is_first = torch.zeros(batch, device=device)
         with autocast(self.device, self.amp_dtype):
             image = self.encoder.image(data["rgb"], data["depth"])
-            embed = self.encoder(image, data["proprio"])
+            embed = self.encoder(image, self.encoder.vector(data))
             latent, _ = self.rssm.obs_step(latent, prev_action, embed, is_first, True, generator)
             explore = mode == "explore" and self.expl_actor is not None
             actor = self.expl_actor if explore else self.task_actor
-            dist = TruncNormalActor.from_raw(actor(latent.feature()), *self.std_range)
+            dist = TruncNormalActor.from_raw(actor(latent.feature()), *self.std)
             action = dist.mode() if mode == "eval" else dist.rsample(generator)
         action = action.float().clamp(-1.0, 1.0)
         out = action[0] if single else action

@@ -81,7 +81,10 @@ class ActorCritic(nn.Module):
         self.critic_opt = make_optimizer(self.critic.parameters(), cfg.critic_opt)
 
     def policy(self, feature: torch.Tensor) -> TruncNormalActor:
-        return TruncNormalActor.from_raw(self.actor(feature), self.cfg.min_std, self.cfg.max_std)
+        cfg = self.cfg
+        return TruncNormalActor.from_raw(
+            self.actor(feature), cfg.min_std, cfg.max_std, cfg.std_form
+        )
 
     def imagine(self, rssm: RSSM, start: State) -> tuple[torch.Tensor, State, torch.Tensor]:
         states, actions = [start], []

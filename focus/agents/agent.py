@@ -17,7 +17,7 @@ from focus.agents.actor_critic import ActorCritic, frozen
 from focus.agents.config import AgentConfig
 from focus.agents.exploration import EXPLORATIONS, Exploration
 from focus.agents.optim import make_optimizer, optimize
-from focus.agents.world_model import WorldModel, WorldModelOutput
+from focus.agents.world_model import WorldModel, WorldModelOutput, batch_keys
 
 
 def resolve_device(name: str) -> torch.device:
@@ -52,6 +52,7 @@ class Agent:
         if cfg.compile:
             self.wm.compile()
         self.nets = ActingNets(self.wm, self.task, self.expl, self.action_dim, self.amp_dtype)
+        self.batch_keys = batch_keys(cfg)  # what a training batch (`update`) holds
         self.updates = 0
 
     def autocast(self) -> contextlib.AbstractContextManager:

@@ -24,6 +24,7 @@ from focus.config import (
     read_yaml,
 )
 from focus.errors import ConfigError
+from focus.protocols import Protocol, load_protocol
 
 AGENTS_DIR = CONFIG_DIR / "agents"
 # The one list of agents (config/agents/<name>.yaml); the CLI, the analysis and the workflow
@@ -64,8 +65,21 @@ class DecoderConfig:
 @dataclass(frozen=True)
 class ObjectModelConfig:
     extractor: MLPConfig
+    extractor_act: Literal["elu", "relu"]  # the extractor's hidden activation
     latent: PositiveInt
     decoder_depth: PositiveInt
+    # false: the latent, reshaped to (latent, 1, 1), is the transposed CNN's input, no linear
+    # layer before it (then latent must be 32 * decoder_depth)
+    decoder_linear: bool
+
+
+@dataclass(frozen=True)
+class ObjectPosConfig:
+    """Which parts of the world model see each object's 3-D position (`object_pos`)."""
+
+    encoder: bool  # an input of the encoder's MLP, beside the proprio
+    decoder: bool  # a target of the proprio head (Dreamer's MLP decoder)
+    object_heads: bool  # FOCUS: each object latent predicts its object's position
 
 
 @dataclass(frozen=True)
@@ -78,6 +92,7 @@ class LossScales:
     reward: NonNegativeFloat
     mask: NonNegativeFloat
     object_recon: NonNegativeFloat
+    object_pos: NonNegativeFloat  # FOCUS's per-object position heads
 
 
 @dataclass(frozen=True)
@@ -92,6 +107,9 @@ class OptimConfig:
 class ActorCriticConfig:
     actor: MLPConfig
     critic: MLPConfig
+    # dreamerv2: std = (max - min) sigmoid(x + 2) + min; softplus_sigmoid (the authors'):
+    # std = max sigmoid(softplus(x) / 2) + min, in [max / 2 + min, max + min)
+    std_form: Literal["dreamerv2", "softplus_sigmoid"]
     min_std: PositiveFloat
     max_std: PositiveFloat
     entropy_task: NonNegativeFloat
@@ -124,6 +142,9 @@ class AgentConfig:
     compile: bool
     batch_size: PositiveInt
     batch_length: Annotated[int, Bounds(low=2)]
+    depth: bool  # the depth channel in every encoder and decoder (false: RGB only)
+    symlog_vectors: bool  # symlog of the MLP inputs and targets (proprio, positions)
+    object_pos: ObjectPosConfig
     encoder: EncoderConfig
     rssm: RSSMConfig
     decoder: DecoderConfig
@@ -146,13 +167,18 @@ def _lambda_key(data: dict[str, Any]) -> dict[str, Any]:
 
 def agent_config_files(name: str, preset: str) -> tuple[str, ...]:
     """The files of config/agents/ that resolve agent `name` at size `preset`, in merge order
-    (the workflow declares them as the agent's inputs)."""
+    (the workflow declares them as the agent's inputs, with the protocol's file)."""
     return ("base.yaml", f"{name}.yaml", f"{preset}.yaml")
 
 
 def load_agent_config(
-    name: str, preset: str = "paper", overrides: dict[str, Any] | None = None
+    name: str,
+    preset: str = "paper",
+    overrides: dict[str, Any] | None = None,
+    protocol: Protocol | None = None,
 ) -> AgentConfig:
+    """Merged in this order: base.yaml, <name>.yaml, the protocol's `agents.all` and
+    `agents.<name>`, <preset>.yaml, the protocol's `sizes.<preset>`, then `overrides`."""
     if name not in AGENT_NAMES:
         raise ConfigError(
             f"unknown agent '{name}'; valid agents: {', '.join(AGENT_NAMES)} "
@@ -160,8 +186,18 @@ def load_agent_config(
         )
     if preset not in PRESETS:
         raise ConfigError(f"unknown size preset '{preset}'; valid presets: {', '.join(PRESETS)}")
-    base, *layers = (read_yaml(AGENTS_DIR / f) for f in agent_config_files(name, preset))
+    protocol = protocol or load_protocol()
+    unknown = set(protocol.agents) - {"all", *AGENT_NAMES}
+    if unknown:
+        raise ConfigError(
+            f"protocol {protocol.name}: agents keys must be `all` or agent names, got {unknown}"
+        )
+    unknown = set(protocol.sizes) - set(PRESETS)
+    if unknown:
+        raise ConfigError(f"protocol {protocol.name}: sizes keys must be presets, got {unknown}")
+    base, agent, size = (read_yaml(AGENTS_DIR / f) for f in agent_config_files(name, preset))
     data = base
+    layers = (agent, *protocol.agent_overlays(name), size, protocol.sizes.get(preset, {}))
     for layer in (*layers, overrides or {}):
         data = merge(data, layer)
     config = build(AgentConfig, _lambda_key(data))
@@ -178,6 +214,14 @@ def load_agent_config(
             "config key 'exploration.kind' pbe_objects (entropy of object latents) needs "
             f"world_model: focus, got world_model: {config.world_model}"
         )
-    if config.ac.min_std > config.ac.max_std:
+    objects = config.objects
+    if not objects.decoder_linear and objects.latent != 32 * objects.decoder_depth:
+        raise ConfigError(
+            f"config key 'objects.latent' ({objects.latent}) must be 32 * objects.decoder_depth "
+            f"({32 * objects.decoder_depth}) when objects.decoder_linear is false"
+        )
+    if config.object_pos.object_heads and config.world_model != "focus":
+        raise ConfigError("config key 'object_pos.object_heads' needs world_model: focus")
+    if config.ac.std_form == "dreamerv2" and config.ac.min_std > config.ac.max_std:
         raise ConfigError(f"config key 'ac.min_std' ({config.ac.min_std}) exceeds 'ac.max_std'")
     return config

@@ -25,9 +25,9 @@ LossTerms = dict[str, tuple[float, torch.Tensor]]
 class Reconstruction:
     """What a world model's decoder says about its features, in the model's image space."""
 
-    image: torch.Tensor  # (..., 4, H, W) RGB-D in [-0.5, 0.5]; FOCUS: mask-weighted slots
+    image: torch.Tensor  # (..., C, H, W) RGB-D or RGB in [-0.5, 0.5]; FOCUS: mask-weighted
     masks: torch.Tensor | None  # FOCUS: (..., slots, H, W) softmax over slots, else None
-    slots: torch.Tensor | None  # FOCUS: (..., slots, 4, H, W) each slot's RGB-D, else None
+    slots: torch.Tensor | None  # FOCUS: (..., slots, C, H, W) each slot's image, else None
 
 
 class Decoder(nn.Module):
@@ -37,10 +37,10 @@ class Decoder(nn.Module):
     net: ConvDecoder
 
     def loss(
-        self, feature: torch.Tensor, image: torch.Tensor, segmentation: torch.Tensor
+        self, feature: torch.Tensor, image: torch.Tensor, batch: dict[str, torch.Tensor]
     ) -> LossTerms:
-        """The decoder's loss terms. feature (B, T, F), image (B, T, 4, H, W) in the model's
-        image space, segmentation (B, T, H, W) object ids."""
+        """The decoder's loss terms. feature (B, T, F), image (B, T, C, H, W) in the model's
+        image space, batch the training batch (segmentation (B, T, H, W) object ids, ...)."""
         raise NotImplementedError
 
     def reconstruct(self, feature: torch.Tensor) -> Reconstruction:
@@ -48,15 +48,16 @@ class Decoder(nn.Module):
 
 
 class ImageDecoder(Decoder):
-    """Dreamer's global RGB-D decoder, trained with a unit-Gaussian likelihood."""
+    """Dreamer's global image decoder, trained with a unit-Gaussian likelihood."""
 
-    def __init__(self, feature_dim: int, cfg: AgentConfig) -> None:
+    def __init__(self, feature_dim: int, channels: int, cfg: AgentConfig) -> None:
         super().__init__()
-        self.net = ConvDecoder(feature_dim, 4, cfg.decoder.cnn_depth, cfg.decoder.cnn_kernels)
+        dec = cfg.decoder
+        self.net = ConvDecoder(feature_dim, channels, dec.cnn_depth, dec.cnn_kernels)
         self.scale = cfg.loss.image
 
     def loss(
-        self, feature: torch.Tensor, image: torch.Tensor, segmentation: torch.Tensor
+        self, feature: torch.Tensor, image: torch.Tensor, batch: dict[str, torch.Tensor]
     ) -> LossTerms:
         return {"image_loss": (self.scale, unit_gaussian_nll(self.net(feature), image, 3).mean())}
 

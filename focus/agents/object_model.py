@@ -2,7 +2,9 @@
 
 Object i in 0..N (N = the background, the "special object") gets the latent
 s^i = extractor([feature, one-hot(i)]); the decoder maps every latent, in one batched call,
-to a masked RGB-D reconstruction and one mask logit per pixel.
+to a masked image reconstruction (RGB-D or RGB) and one mask logit per pixel. With
+`object_pos.object_heads` (the authors' code), each object's latent, the background's
+excluded, also predicts that object's 3-D position, its loss reaching the RSSM.
 """
 
 from __future__ import annotations
@@ -12,18 +14,36 @@ from torch.nn import functional as F
 
 from focus.agents.config import AgentConfig
 from focus.agents.decoders import Decoder, LossTerms, Reconstruction
+from focus.nets.dists import symlog, unit_gaussian_nll
 from focus.nets.layers import MLP, ConvDecoder
 
 
 class ObjectModel(Decoder):
-    def __init__(self, feature_dim: int, slots: int, cfg: AgentConfig) -> None:
+    def __init__(self, feature_dim: int, slots: int, channels: int, cfg: AgentConfig) -> None:
         super().__init__()
-        self.slots = slots
+        self.slots, self.channels = slots, channels
         objects = cfg.objects
+        extractor = objects.extractor
         self.extractor = MLP(
-            feature_dim + slots, objects.latent, objects.extractor.layers, objects.extractor.units
+            feature_dim + slots,
+            objects.latent,
+            extractor.layers,
+            extractor.units,
+            objects.extractor_act,
         )
-        self.net = ConvDecoder(objects.latent, 5, objects.decoder_depth, cfg.decoder.cnn_kernels)
+        self.net = ConvDecoder(
+            objects.latent,
+            channels + 1,
+            objects.decoder_depth,
+            cfg.decoder.cnn_kernels,
+            objects.decoder_linear,
+        )
+        self.position_head = (
+            MLP(objects.latent, 3, cfg.heads.layers, cfg.heads.units)
+            if cfg.object_pos.object_heads
+            else None
+        )
+        self.symlog_positions = cfg.symlog_vectors
         self.scales = cfg.loss
         self.register_buffer("one_hot", torch.eye(slots), persistent=False)
 
@@ -35,22 +55,36 @@ class ObjectModel(Decoder):
         return self.extractor(torch.cat([expanded, ids], -1))
 
     def decode(self, latents: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(..., slots, latent) -> RGB-D (..., slots, 4, H, W) and mask logits (..., slots, H, W),
-        all slots folded into the batch of one decoder call."""
+        """(..., slots, latent) -> images (..., slots, C, H, W) and mask logits
+        (..., slots, H, W), all slots folded into the batch of one decoder call."""
         out = self.net(latents)
-        return out[..., :4, :, :], out[..., 4, :, :]
+        return out[..., : self.channels, :, :], out[..., self.channels, :, :]
+
+    def positions(self, latents: torch.Tensor) -> torch.Tensor:
+        """(..., slots, latent) -> each object's predicted position (..., slots - 1, 3), in
+        symlog space where `symlog_vectors`."""
+        assert self.position_head is not None
+        return self.position_head(latents[..., :-1, :])
 
     def loss(
-        self, feature: torch.Tensor, image: torch.Tensor, segmentation: torch.Tensor
+        self, feature: torch.Tensor, image: torch.Tensor, batch: dict[str, torch.Tensor]
     ) -> LossTerms:
-        rgbd, logits = self.decode(self.latents(feature))
-        return {
+        latents = self.latents(feature)
+        images, logits = self.decode(latents)
+        segmentation = batch["segmentation"]
+        terms = {
             "mask_loss": (self.scales.mask, mask_loss(logits, segmentation)),
             "object_recon_loss": (
                 self.scales.object_recon,
-                masked_recon_loss(rgbd, image, segmentation),
+                masked_recon_loss(images, image, segmentation),
             ),
         }
+        if self.position_head is not None:
+            target = batch["object_pos"].float()
+            target = symlog(target) if self.symlog_positions else target
+            error = unit_gaussian_nll(self.positions(latents), target, 1).mean()
+            terms["object_pos_loss"] = (self.scales.object_pos, error)
+        return terms
 
     def reconstruct(self, feature: torch.Tensor) -> Reconstruction:
         """The slots combined by their masks (softmax over slots), and both."""

@@ -30,6 +30,7 @@ STORED_DTYPES = {
     "segmentation": np.uint8,
     "depth": np.float16,
     "proprio": np.float32,
+    "object_pos": np.float32,
     "action": np.float32,
     "reward": np.float32,
     "is_first": np.bool_,

@@ -13,6 +13,7 @@ import numpy as np
 from focus.envs.config import EnvConfig
 from focus.envs.tasks import area_flags, sparse_rewards
 from focus.errors import InvalidActionError
+from focus.geometry import Camera, MaskPositions
 
 ACTION_DIM = 4  # end-effector position deltas (x, y, z) + gripper (+1 closes, -1 opens)
 
@@ -61,6 +62,10 @@ class SimBackend(ABC):
     def proprio(self) -> np.ndarray: ...
 
     @abstractmethod
+    def camera(self) -> Camera:
+        """The camera of `render`, in the frame of `ObjectState.position`."""
+
+    @abstractmethod
     def object_state(self) -> ObjectState: ...
 
     @abstractmethod
@@ -69,6 +74,10 @@ class SimBackend(ABC):
     @abstractmethod
     def close(self) -> None:
         """Release simulator resources."""
+
+
+# The observations that are not images: sent by env workers through their pipes.
+VECTOR_KEYS = ("proprio", "object_pos")
 
 
 def image_spaces(config: EnvConfig) -> dict[str, gym.spaces.Box]:
@@ -100,11 +109,16 @@ class ObjectCentricEnv(gym.Env):
             {
                 **image_spaces(config),
                 "proprio": gym.spaces.Box(-np.inf, np.inf, (backend.proprio_dim,), np.float32),
+                "object_pos": gym.spaces.Box(-np.inf, np.inf, (len(config.objects), 3), np.float32),
             }
         )
         self.action_space = gym.spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
         self.tasks = list(config.tasks)
         self._steps = 0
+        source = config.object_pos
+        self._mask_positions = (
+            MaskPositions(len(config.objects), source.visible) if source.source == "masks" else None
+        )
 
     @property
     def movable(self) -> bool:
@@ -118,6 +132,8 @@ class ObjectCentricEnv(gym.Env):
             seed = int(self.np_random.integers(2**31 - 1))
         self.backend.reset(seed)
         self._steps = 0
+        if self._mask_positions is not None:
+            self._mask_positions.reset()
         return self._observe(), self._info(contact=False)
 
     def step(
@@ -147,11 +163,17 @@ class ObjectCentricEnv(gym.Env):
 
     def _observe(self) -> dict[str, np.ndarray]:
         images = self.backend.render()
+        if self._mask_positions is None:
+            positions = self.backend.object_state().position
+        else:
+            camera = self.backend.camera()
+            positions = self._mask_positions.update(images.segmentation, images.depth, camera)
         return {
             "rgb": images.rgb,
             "depth": images.depth,
             "segmentation": images.segmentation,
             "proprio": self.backend.proprio().astype(np.float32),
+            "object_pos": positions.astype(np.float32),
         }
 
     def _info(self, contact: bool) -> dict[str, Any]:

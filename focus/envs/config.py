@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from focus.config import (
     CONFIG_DIR,
+    Bounds,
     NonNegativeFloat,
     NonNegativeInt,
     PositiveFloat,
@@ -17,9 +18,11 @@ from focus.config import (
     build,
     merge,
     read_yaml,
+    union,
 )
 from focus.envs.faucet_reward import FaucetReward
 from focus.errors import ConfigError, UnknownEnvError
+from focus.protocols import Protocol
 
 ENVS_FILE = CONFIG_DIR / "envs.yaml"
 AREA_NAMES = ("up", "far", "close", "left", "right")  # placement areas (SPEC section 8)
@@ -36,6 +39,24 @@ class Areas:
     lo: NonNegativeFloat
     hi: PositiveFloat
     up_lo: NonNegativeFloat
+
+
+@dataclass(frozen=True)
+class SpawnNoise:
+    """Half-ranges of the uniform noise added to each object's spawn at reset."""
+
+    x: NonNegativeFloat  # metres
+    y: NonNegativeFloat
+    yaw: Annotated[float, Bounds(low=0.0, high=180.0)]  # degrees
+
+
+@dataclass(frozen=True)
+class ObjectPositions:
+    """Where the `object_pos` observation comes from (`focus.envs.positions`)."""
+
+    # simulator: the bodies' positions; masks: mask centroids back-projected with depth
+    source: Literal["simulator", "masks"]
+    visible: UnitFloat  # masks: a position updates above this fraction of the most pixels seen
 
 
 @dataclass(frozen=True)
@@ -58,6 +79,10 @@ class RobosuiteSim:
     camera: FreeCamera
     visible_geom_groups: tuple[NonNegativeInt, ...]
     max_scene_geoms: PositiveInt
+    # The cubes' half-size (metres) and plain colours (RGBA per object); null: robosuite's own
+    # (Lift draws 4-4.4 cm, wood-textured).
+    cube_half_size: PositiveFloat | None
+    cube_rgba: tuple[tuple[float, float, float, float], ...] | None
 
 
 @dataclass(frozen=True)
@@ -75,6 +100,7 @@ class ManiSkillSim:
     contact_force: PositiveFloat  # N: a finger-object force above this is a contact
     camera_name: str
     camera_pose: CameraPose
+    camera_fov: Annotated[float, Bounds(low=1.0, high=179.0)] | None  # degrees; null: ManiSkill's
     reward_mode: str
     model_id: str  # the YCB model (PickSingleYCB) or PartNet faucet model (TurnFaucet)
     dense_reward: FaucetReward | None  # TurnFaucet's shaped reward; None for PickSingleYCB
@@ -95,11 +121,14 @@ class EnvConfig:
     task_id: str
     objects: tuple[str, ...]
     spawn_xy: tuple[tuple[float, float], ...]  # metres from the table centre, per object
+    spawn_yaw: tuple[float, ...]  # degrees, per object
+    spawn_noise: SpawnNoise  # uniform half-ranges around spawn_xy and spawn_yaw
     tasks: dict[str, str]  # sparse task kind -> its area (TASK_TARGETS)
     image_size: PositiveInt
     action_repeat: PositiveInt
     episode_steps: PositiveInt  # agent steps
     areas: Areas
+    object_pos: ObjectPositions
     sim: RobosuiteSim | ManiSkillSim  # the simulator's own settings
 
 
@@ -116,6 +145,23 @@ def _load_raw(path: Path) -> dict[str, Any]:
 def env_names(path: Path = ENVS_FILE) -> list[str]:
     """The registered environment names, in config order."""
     return list(_load_raw(path)["envs"])
+
+
+def protocol_overrides(protocol: Protocol, name: str) -> dict[str, Any]:
+    """The flat overrides (as `load_env_config` takes them) of `protocol` for env `name`:
+    its `common`, simulator and `envs.<name>` blocks, in that order."""
+    raw = _load_raw(ENVS_FILE)
+    if name not in raw["envs"]:
+        raise UnknownEnvError(f"unknown env '{name}'; valid envs: {', '.join(raw['envs'])}")
+    blocks = protocol.envs
+    unknown = set(blocks.get("envs", {})) - set(raw["envs"])
+    if unknown:
+        raise ConfigError(f"protocol {protocol.name}: unknown envs {sorted(unknown)}")
+    simulator = raw["envs"][name]["simulator"]
+    flat: dict[str, Any] = {}
+    for block in (blocks.get("common"), blocks.get(simulator), blocks.get("envs", {}).get(name)):
+        flat = union(flat, block or {})
+    return flat
 
 
 def load_env_config(name: str, overrides: dict[str, Any] | None = None) -> EnvConfig:
@@ -146,11 +192,14 @@ def _check(config: EnvConfig) -> None:
 
     need(len(config.objects) > 0, "objects must be a non-empty list")
     need(len(config.spawn_xy) == len(config.objects), "spawn_xy needs one [x, y] per object")
+    need(len(config.spawn_yaw) == len(config.objects), "spawn_yaw needs one angle per object")
     need(config.areas.lo < config.areas.hi, "areas.lo must be below areas.hi")
     for task, target in config.tasks.items():
         need(task in TASK_TARGETS, f"task '{task}' is not one of {sorted(TASK_TARGETS)}")
         allowed = TASK_TARGETS[task]
         need(target in allowed, f"task '{task}' area '{target}' is not one of {sorted(allowed)}")
+    if isinstance(config.sim, RobosuiteSim) and config.sim.cube_rgba is not None:
+        need(len(config.sim.cube_rgba) == len(config.objects), "cube_rgba needs one per object")
     if isinstance(config.sim, ManiSkillSim):
         need(
             config.task_id in (YCB_TASK, FAUCET_TASK),

@@ -7,6 +7,7 @@ stepped without observations; sensors are captured once per agent step.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib.metadata import version
 from typing import Any
 
@@ -18,14 +19,24 @@ from focus.envs.config import FAUCET_TASK, YCB_TASK, EnvConfig, ManiSkillSim
 from focus.envs.faucet_reward import FaucetReward, min_distance, transform
 from focus.envs.gl import single_threaded_cpu_rasteriser
 from focus.envs.simlogs import quiet_logger
+from focus.geometry import Camera
 
 single_threaded_cpu_rasteriser()
 quiet_logger("mani_skill ")  # sic: ManiSkill's logger name ends with a space
-_IDENTITY_QUAT_WXYZ = (1.0, 0.0, 0.0, 0.0)
 _MM_PER_M = 1000.0
 # ManiSkill's Panda gripper opens at +1 and closes at -1; the env layer closes at +1.
 _GRIPPER_FLIP = np.array([1.0, 1.0, 1.0, -1.0])
 _REGISTERED: dict[str, str] = {}
+
+
+@dataclass(frozen=True)
+class Spawn:
+    """The object's spawn: x, y (metres), yaw (degrees), and the half-ranges of their noise."""
+
+    x: float
+    y: float
+    yaw: float
+    noise: tuple[float, float, float]
 
 
 def _fixed_pose_envs() -> dict[str, str]:
@@ -42,18 +53,26 @@ def _fixed_pose_envs() -> dict[str, str]:
     from mani_skill.utils.structs.pose import Pose
 
     def fixed_pose(env: Any, env_idx: torch.Tensor, z: torch.Tensor) -> Pose:
+        """The configured spawn (x, y, yaw) plus its uniform noise, drawn from torch's
+        generator, which ManiSkill seeds with the episode's seed around this call."""
         b = len(env_idx)
+        spawn = env.focus_spawn
+        noise = (torch.rand((b, 3), device=env.device) * 2.0 - 1.0) * torch.tensor(
+            spawn.noise, device=env.device
+        )
         p = torch.zeros((b, 3), device=env.device)
-        p[:, 0], p[:, 1] = env.focus_spawn_xy
+        p[:, 0] = spawn.x + noise[:, 0]
+        p[:, 1] = spawn.y + noise[:, 1]
         p[:, 2] = z
-        q = torch.tensor(_IDENTITY_QUAT_WXYZ, device=env.device).repeat(b, 1)
+        half = torch.deg2rad(spawn.yaw + noise[:, 2]) / 2.0
+        q = torch.stack([half.cos(), torch.zeros_like(half), torch.zeros_like(half), half.sin()], 1)
         return Pose.create_from_pq(p=p, q=q)
 
     @register_env("FocusPickSingleYCB-v1")
     class FixedPickSingleYCB(PickSingleYCBEnv):
-        def __init__(self, *args, model_id: str, spawn_xy: tuple[float, float], **kwargs):
+        def __init__(self, *args, model_id: str, spawn: Spawn, **kwargs):
             self.focus_model_id = model_id
-            self.focus_spawn_xy = spawn_xy
+            self.focus_spawn = spawn
             super().__init__(*args, **kwargs)
 
         def _load_scene(self, options: dict) -> None:
@@ -74,12 +93,12 @@ def _fixed_pose_envs() -> dict[str, str]:
             self,
             *args,
             model_id: str,
-            spawn_xy: tuple[float, float],
+            spawn: Spawn,
             dense_reward: FaucetReward | None = None,
             **kwargs,
         ):
             self.focus_model_id = model_id
-            self.focus_spawn_xy = spawn_xy
+            self.focus_spawn = spawn
             self.focus_reward = dense_reward
             self.focus_points: tuple[torch.Tensor, ...] | None = None
             super().__init__(*args, **kwargs)
@@ -181,11 +200,15 @@ class ManiSkillBackend(SimBackend):
         camera: dict[str, Any] = {"width": config.image_size, "height": config.image_size}
         pose = sapien_utils.look_at(list(sim.camera_pose.eye), list(sim.camera_pose.target))
         camera[sim.camera_name] = {"pose": pose}
+        if sim.camera_fov is not None:
+            camera[sim.camera_name]["fov"] = float(np.radians(sim.camera_fov))
+        noise = config.spawn_noise
+        spawn = Spawn(*config.spawn_xy[0], config.spawn_yaw[0], (noise.x, noise.y, noise.yaw))
         extra = {"dense_reward": sim.dense_reward} if faucet else {}
         self._env = gym.make(
             _fixed_pose_envs()[config.task_id],
             model_id=sim.model_id,
-            spawn_xy=config.spawn_xy[0],
+            spawn=spawn,
             **extra,
             obs_mode="rgb+depth+segmentation",
             control_mode=sim.control_mode,
@@ -251,6 +274,22 @@ class ManiSkillBackend(SimBackend):
         ids = camera["segmentation"][0, ..., 0].cpu().numpy().astype(np.int64)
         segmentation = self._seg_lut[np.clip(ids, 0, len(self._seg_lut) - 1)]
         return Images(rgb=rgb, depth=depth, segmentation=segmentation)
+
+    def camera(self) -> Camera:
+        """The sensor camera in the table-centre frame (SAPIEN's OpenGL pose: x right, y up,
+        z backward, turned into OpenCV's right, down, forward)."""
+        params = self._env.scene.sensors[self._camera].get_params()
+        pose = params["cam2world_gl"][0].cpu().numpy().astype(np.float64)
+        intrinsics = params["intrinsic_cv"][0].cpu().numpy().astype(np.float64)
+        rotation = pose[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+        return Camera(
+            pose[:3, 3] - self._origin,
+            rotation,
+            intrinsics[0, 0],
+            intrinsics[1, 1],
+            intrinsics[0, 2],
+            intrinsics[1, 2],
+        )
 
     def proprio(self) -> np.ndarray:
         agent = self._env.agent

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from focus.envs.config import FreeCamera
+from focus.geometry import Camera, look_at_camera
 
 # Geom group that holds the objects' visible geoms, so the second pass can draw them alone.
 OBJECT_GROUP = 5
@@ -120,6 +121,19 @@ class MujocoRenderer:
             np.flipud(self._rgb).copy(),
             np.flipud(depth)[..., None].copy(),
             np.flipud(segmentation).copy(),
+        )
+
+    def camera(self, data: mujoco.MjData) -> Camera:
+        """The free camera as a pinhole `Camera` in world coordinates: MuJoCo's scene
+        cameras after an update (two stereo eyes an interpupillary distance apart, which mono
+        rendering averages), the model's vertical fovy."""
+        self._update_scene(data, self._object_option)
+        eyes = self._scene.camera
+        eye = np.mean([np.asarray(c.pos, dtype=np.float64) for c in eyes], axis=0)
+        forward = np.asarray(eyes[0].forward, dtype=np.float64)
+        up = np.asarray(eyes[0].up, dtype=np.float64)
+        return look_at_camera(
+            eye, eye + forward, up, float(self._model.vis.global_.fovy), self._size
         )
 
     def _update_scene(self, data: mujoco.MjData, option: mujoco.MjvOption) -> None:

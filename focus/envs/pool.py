@@ -1,6 +1,6 @@
 """Batches of E envs stepped in lockstep: `LocalEnvs` in this process, `EnvPool` in E worker
 processes that own one env each and write their images into shared memory (only the
-proprio vector, reward and info are pickled per step).
+vectors (proprio, object positions), reward and info are pickled per step).
 
 Both take one action per env (`send`) and then return what the envs did (`receive`), so a
 caller can work while a pool's workers step: `receive(meanwhile)` runs `meanwhile` once, when
@@ -37,7 +37,7 @@ from typing import Any, NamedTuple, Protocol
 import gymnasium as gym
 import numpy as np
 
-from focus.envs.base import ObjectCentricEnv, image_spaces
+from focus.envs.base import VECTOR_KEYS, ObjectCentricEnv, image_spaces
 from focus.envs.config import EnvConfig, load_env_config
 from focus.envs.registry import make_env
 from focus.errors import EnvWorkerError, FocusError
@@ -192,10 +192,11 @@ def _serve(
                 return
             if command == "reset":
                 obs, info = env.reset(seed=argument)
-                reply: tuple = (obs["proprio"], info)
+                reply: tuple = ({k: obs[k] for k in VECTOR_KEYS}, info)
             else:
                 obs, reward, terminated, truncated, info = env.step(argument)
-                reply = (obs["proprio"], float(reward), bool(terminated or truncated), info)
+                vectors = {k: obs[k] for k in VECTOR_KEYS}
+                reply = (vectors, float(reward), bool(terminated or truncated), info)
             for key, view in images.items():
                 view[...] = obs[key]
             conn.send(("ok", reply))
@@ -349,10 +350,10 @@ class EnvPool:
         self._replies, pending, self._pending = {}, self._pending, 0
         return [replies[i] for i in range(pending)]
 
-    def _observations(self, proprios: list[np.ndarray]) -> Batch:
-        n = len(proprios)
+    def _observations(self, vectors: list[dict[str, np.ndarray]]) -> Batch:
+        n = len(vectors)
         obs = {key: view[:n].copy() for key, view in self._images.items()}
-        obs["proprio"] = np.stack(proprios)
+        obs.update({key: np.stack([v[key] for v in vectors]) for key in VECTOR_KEYS})
         return obs
 
     def _read(self, index: int, readable: bool) -> Any:

@@ -7,6 +7,7 @@ come from `MujocoRenderer`, once per agent step.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 from importlib.metadata import version
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from focus.envs.base import Frame, Images, ObjectState, SimBackend
 from focus.envs.config import EnvConfig, RobosuiteSim
 from focus.envs.gl import select_mujoco_gl, single_threaded_cpu_rasteriser
 from focus.envs.simlogs import quiet_logger
+from focus.geometry import Camera
 
 _GL_BACKEND = "egl"
 select_mujoco_gl(_GL_BACKEND)
@@ -30,7 +32,6 @@ from robosuite.utils.transform_utils import mat2quat, quat2axisangle  # noqa: E4
 from focus.envs.mujoco_render import MujocoRenderer  # noqa: E402
 
 _ARM = "right"
-_IDENTITY_QUAT_WXYZ = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 def _release_build_memory(env: robosuite.environments.base.MujocoEnv) -> None:
@@ -72,6 +73,9 @@ class RobosuiteBackend(SimBackend):
         self._controller = self._robot.part_controllers[_ARM]
         self._objects = [getattr(env, name) for name in config.objects]
         self._spawn_xy = np.asarray(config.spawn_xy, dtype=np.float64)
+        self._spawn_yaw = np.radians(np.asarray(config.spawn_yaw, dtype=np.float64))
+        noise = config.spawn_noise
+        self._spawn_noise = np.array([noise.x, noise.y, np.radians(noise.yaw)])
         self._proprio_keys = list(sim.proprio)
         self._orientation_gain = sim.orientation_gain
         model = env.sim.model
@@ -79,6 +83,10 @@ class RobosuiteBackend(SimBackend):
         self._base_body = model.body_name2id(self._robot.robot_model.root_body)
         self._eef_site = self._robot.eef_site_id[_ARM]
         self._origin = np.asarray(env.model.mujoco_arena.table_top_abs, dtype=np.float64)
+        # Each object's height of its centre above the table when resting.
+        self._rest_height = [-float(obj.bottom_offset[2]) for obj in self._objects]
+        if sim.cube_half_size is not None or sim.cube_rgba is not None:
+            self._restyle_cubes(model._model, sim.cube_half_size, sim.cube_rgba)
         self._last_obs = env.reset()
         self.proprio_dim = int(sum(np.size(self._last_obs[k]) for k in self._proprio_keys))
         self._renderer = MujocoRenderer(
@@ -91,6 +99,28 @@ class RobosuiteBackend(SimBackend):
             visible_groups=sim.visible_geom_groups,
         )
         self._reference_ori = np.eye(3)
+
+    def _restyle_cubes(
+        self,
+        model: mujoco.MjModel,
+        half_size: float | None,
+        rgba: tuple[tuple[float, float, float, float], ...] | None,
+    ) -> None:
+        """Every object's box geoms resized to `half_size` (collision bounds too) and its
+        visual geoms drawn in a plain colour (no material), in the compiled model."""
+        for index, body in enumerate(self._object_bodies):
+            for geom in np.flatnonzero(model.geom_bodyid == body):
+                if model.geom_type[geom] != mujoco.mjtGeom.mjGEOM_BOX:
+                    continue
+                if half_size is not None:
+                    model.geom_size[geom] = half_size
+                    model.geom_rbound[geom] = half_size * np.sqrt(3.0)
+                    model.geom_aabb[geom] = [0.0, 0.0, 0.0, half_size, half_size, half_size]
+                if rgba is not None and model.geom_contype[geom] == 0:  # a visual geom
+                    model.geom_matid[geom] = -1
+                    model.geom_rgba[geom] = rgba[index]
+            if half_size is not None:
+                self._rest_height[index] = half_size
 
     def _geom_objects(self, model: mujoco.MjModel) -> np.ndarray:
         """Object index of every geom (background for geoms of no object)."""
@@ -107,10 +137,15 @@ class RobosuiteBackend(SimBackend):
         env = self._env
         env.rng = np.random.default_rng(seed)
         self._last_obs = env.reset()
-        for obj, xy in zip(self._objects, self._spawn_xy, strict=True):
+        noise_rng = np.random.default_rng([0 if seed is None else seed, 1])
+        for index, obj in enumerate(self._objects):
+            noise = noise_rng.uniform(-1.0, 1.0, 3) * self._spawn_noise
+            x, y = self._spawn_xy[index] + noise[:2]
+            yaw = self._spawn_yaw[index] + noise[2]
+            quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])  # w x y z
+            resting = self._origin + np.array([x, y, self._rest_height[index]])
             joint = obj.joints[0]
-            resting = self._origin + np.array([xy[0], xy[1], -obj.bottom_offset[2]])
-            env.sim.data.set_joint_qpos(joint, np.concatenate([resting, _IDENTITY_QUAT_WXYZ]))
+            env.sim.data.set_joint_qpos(joint, np.concatenate([resting, quat]))
             env.sim.data.set_joint_qvel(joint, np.zeros(6))
         env.sim.forward()
         self._reference_ori = self._eef_orientation()
@@ -135,6 +170,11 @@ class RobosuiteBackend(SimBackend):
     def render(self) -> Images:
         rgb, depth, segmentation = self._renderer.render(self._env.sim.data._data)
         return Images(rgb=rgb, depth=depth, segmentation=segmentation)
+
+    def camera(self) -> Camera:
+        """The render camera in the table-centre frame."""
+        camera = self._renderer.camera(self._env.sim.data._data)
+        return dataclasses.replace(camera, position=camera.position - self._origin)
 
     def proprio(self) -> np.ndarray:
         return np.concatenate([np.ravel(self._last_obs[k]) for k in self._proprio_keys])

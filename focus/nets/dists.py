@@ -45,9 +45,17 @@ class TruncNormalActor:
         self.normal = td.Normal(torch.tanh(mean), std)
 
     @classmethod
-    def from_raw(cls, raw: torch.Tensor, min_std: float, max_std: float) -> TruncNormalActor:
+    def from_raw(
+        cls, raw: torch.Tensor, min_std: float, max_std: float, form: str = "dreamerv2"
+    ) -> TruncNormalActor:
+        """dreamerv2: std = (max - min) sigmoid(x + 2) + min, in (min, max);
+        softplus_sigmoid (the authors' code): std = max sigmoid(softplus(x) / 2) + min, in
+        (max / 2 + min, max + min)."""
         mean, std = raw.chunk(2, -1)
-        std = (max_std - min_std) * torch.sigmoid(std + 2.0) + min_std
+        if form == "softplus_sigmoid":
+            std = max_std * torch.sigmoid(F.softplus(std) / 2.0) + min_std
+        else:
+            std = (max_std - min_std) * torch.sigmoid(std + 2.0) + min_std
         return cls(mean, std)
 
     def rsample(self, generator: torch.Generator | None = None) -> torch.Tensor:
@@ -62,6 +70,11 @@ class TruncNormalActor:
 
     def entropy(self) -> torch.Tensor:
         return self.normal.entropy().sum(-1)
+
+
+def symlog(x: torch.Tensor) -> torch.Tensor:
+    """sign(x) log(1 + |x|)."""
+    return torch.sign(x) * torch.log1p(x.abs())
 
 
 def unit_gaussian_nll(pred: torch.Tensor, target: torch.Tensor, dims: int) -> torch.Tensor:

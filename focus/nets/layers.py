@@ -5,14 +5,19 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+ACTIVATIONS = {"elu": nn.ELU, "relu": nn.ReLU}
+
 
 class MLP(nn.Sequential):
-    """`layers` hidden layers of `units` with ELU, then a linear output (if `out` is given)."""
+    """`layers` hidden layers of `units` with ELU (or `act`), then a linear output (if `out`
+    is given)."""
 
-    def __init__(self, inp: int, out: int | None, layers: int, units: int) -> None:
+    def __init__(
+        self, inp: int, out: int | None, layers: int, units: int, act: str = "elu"
+    ) -> None:
         modules: list[nn.Module] = []
         for i in range(layers):
-            modules += [nn.Linear(inp if i == 0 else units, units), nn.ELU()]
+            modules += [nn.Linear(inp if i == 0 else units, units), ACTIVATIONS[act]()]
         if out is not None:
             modules.append(nn.Linear(units if layers else inp, out))
         super().__init__(*modules)
@@ -56,11 +61,16 @@ class ConvEncoder(nn.Module):
 
 class ConvDecoder(nn.Module):
     """Linear to 32 * depth, then stride-2 transposed convolutions with channels
-    depth * (4, 2, 1) and `channels` out; kernels (5, 5, 6, 6) give 1 -> 5 -> 13 -> 30 -> 64."""
+    depth * (4, 2, 1) and `channels` out; kernels (5, 5, 6, 6) give 1 -> 5 -> 13 -> 30 -> 64.
+    Without `linear`, the input itself (of size 32 * depth) is the first (C, 1, 1) map."""
 
-    def __init__(self, inp: int, channels: int, depth: int, kernels: tuple[int, ...]) -> None:
+    def __init__(
+        self, inp: int, channels: int, depth: int, kernels: tuple[int, ...], linear: bool = True
+    ) -> None:
         super().__init__()
-        self.linear = nn.Linear(inp, 32 * depth)
+        if not linear and inp != 32 * depth:
+            raise ValueError(f"ConvDecoder without a linear layer needs {32 * depth} inputs")
+        self.linear = nn.Linear(inp, 32 * depth) if linear else nn.Identity()
         layers: list[nn.Module] = []
         width = 32 * depth
         for i, kernel in enumerate(kernels):

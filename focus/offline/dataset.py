@@ -26,6 +26,7 @@ import numpy as np
 from focus import provenance
 from focus.data import Replay
 from focus.errors import FocusError
+from focus.geometry import Camera, MaskPositions
 from focus.masks.files import load_labels, mask_dir
 from focus.masks.segment import SUMMARY
 from focus.masks.settings import load_with_sources
@@ -58,7 +59,38 @@ def mask_shift(labels: np.ndarray, obj: int) -> np.ndarray:
     return shift
 
 
-def _windows(episode: Episode, labels: np.ndarray, window: int, objects: int):
+def camera_of(recording: Recording, size: int) -> Camera | None:
+    """The recording's camera for images resized to `size` (square), if it has one and
+    depth to back-project with."""
+    model = recording.camera_model
+    if model is None or not recording.depth:
+        return None
+    height, width = model.image_size
+    if height != width:
+        raise FocusError(f"{recording.name}: camera_model.image_size must be square")
+    camera = Camera(
+        np.asarray(model.position, dtype=np.float64),
+        np.asarray(model.rotation, dtype=np.float64),
+        *model.intrinsics,
+    )
+    return camera.scaled(size / width)
+
+
+def episode_positions(
+    episode: Episode, labels: np.ndarray, camera: Camera | None, objects: int, visible: float
+) -> np.ndarray:
+    """(T, N, 3) positions of each object from its masks and depth (`MaskPositions`, one
+    episode); NaN without a camera (the manifest says so)."""
+    if camera is None or episode.depth is None:
+        return np.full((episode.length, objects, 3), np.nan, np.float32)
+    tracker = MaskPositions(objects, visible)
+    steps = [tracker.update(labels[t], episode.depth[t], camera) for t in range(episode.length)]
+    return np.stack(steps).astype(np.float32)
+
+
+def _windows(
+    episode: Episode, labels: np.ndarray, positions: np.ndarray, window: int, objects: int
+):
     """Replay steps of each window of `episode` (model-sized) with its labels."""
     for start in range(0, episode.length - window + 1, window):
         span = slice(start, start + window)
@@ -73,6 +105,7 @@ def _windows(episode: Episode, labels: np.ndarray, window: int, objects: int):
                     "depth": depth if episode.depth is None else episode.depth[t],
                     "segmentation": labels[t],
                     "proprio": episode.proprio[t],
+                    "object_pos": positions[t],
                     "action": np.zeros_like(episode.action[t]) if first else episode.action[t - 1],
                     "reward": 0.0,
                     "is_first": first,
@@ -84,7 +117,14 @@ def _windows(episode: Episode, labels: np.ndarray, window: int, objects: int):
 
 
 def _import_split(
-    reader: Reader, names: list[str], masks: Path, directory: Path, window: int, size: int
+    reader: Reader,
+    names: list[str],
+    masks: Path,
+    directory: Path,
+    window: int,
+    size: int,
+    camera: Camera | None,
+    visible: float,
 ) -> list[dict[str, Any]]:
     """Writes the windows of episodes `names` to a replay in `directory`; returns them."""
     objects = reader.objects
@@ -99,7 +139,8 @@ def _import_split(
                     f"{masks / name}.npz holds {labels.shape[0]} masks for {episode.length} "
                     "frames: segment again"
                 )
-            for start, steps in _windows(episode, labels, window, objects):
+            positions = episode_positions(episode, labels, camera, objects, visible)
+            for start, steps in _windows(episode, labels, positions, window, objects):
                 for step in steps:
                     replay.add(step)
                 windows.append({"episode": name, "start": start})
@@ -134,13 +175,21 @@ def import_dataset(
         "train": names[: -recording.heldout_episodes],
         "heldout": names[-recording.heldout_episodes :],
     }
+    camera = camera_of(recording, size)
     tmp = out.with_name(f"{out.name}.partial")
     shutil.rmtree(tmp, ignore_errors=True)
     windows: dict[str, list[dict[str, Any]]] = {}
     try:
         for split in SPLITS:
             windows[split] = _import_split(
-                reader, split_names[split], masks, tmp / split, window, size
+                reader,
+                split_names[split],
+                masks,
+                tmp / split,
+                window,
+                size,
+                camera,
+                recording.object_pos_visible,
             )
             if not windows[split]:
                 raise FocusError(f"{directory}: no {split} episode has {window} frames (window)")
@@ -156,6 +205,7 @@ def import_dataset(
         "objects": list(recording.objects),
         "size": size,
         "window": window,
+        "object_pos": camera is not None,  # positions from masks and depth (else NaN)
         "windows": windows,
         "provenance": provenance.code(),
     }

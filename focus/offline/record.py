@@ -108,6 +108,7 @@ def record_robot_dataset(
             masks = f.create_group("mask")  # robomimic's filter keys for the two splits
             masks.create_dataset("train", data=np.array(demos["train"], dtype="S"))
             masks.create_dataset("valid", data=np.array(demos["heldout"], dtype="S"))
+        camera = env.backend.camera()
     finally:
         env.close()
     os.replace(tmp, out / EPISODES_FILE)
@@ -121,6 +122,12 @@ def record_robot_dataset(
         "proprio_keys": [PROPRIO_KEY],
         "objects": names,
         "heldout_episodes": record.heldout_episodes,
+        "camera_model": {
+            "position": [float(v) for v in camera.position],
+            "rotation": [[float(v) for v in row] for row in camera.rotation],
+            "intrinsics": [float(v) for v in (camera.fx, camera.fy, camera.cx, camera.cy)],
+            "image_size": [record.image_size, record.image_size],
+        },
     }
     header = f"# Recorded by `focus offline-record --env {env_name}` (seed {seed}).\n"
     atomic_write(out / DESCRIPTION, header + yaml.safe_dump(description, sort_keys=False))

@@ -19,13 +19,18 @@ from typing import Any
 import yaml
 
 from focus import provenance
+from focus.agents.config import load_agent_config
+from focus.agents.world_model import uses_object_pos
 from focus.config import to_dict
+from focus.errors import FocusError
 from focus.files.rundir import RunDirectory, atomic_write, config_digest
 from focus.offline.config import OfflineConfig
-from focus.offline.dataset import import_dataset, segmented_recording, shift_keys
+from focus.offline.dataset import camera_of, import_dataset, segmented_recording, shift_keys
+from focus.probe.config import PROBE_MODELS
 from focus.probe.dataset import load_split
 from focus.probe.figures import showcase, write_curves, write_grid
 from focus.probe.train import ProbeData, Schedule, Trained, frame_splits, train_world_models
+from focus.protocols import Protocol, load_protocol
 
 MODEL_SIZE = 64  # the decoders' output size (focus.nets.layers.ConvDecoder)
 # The code an offline run's results depend on: the training code, the probe's, the masks'.
@@ -40,12 +45,16 @@ def run_offline(
     seed: int,
     log_every: int,
     agent_overrides: dict[str, Any] | None = None,
+    protocol: Protocol | None = None,
 ) -> dict[str, Any]:
     """Imports, trains for `offline.updates` (resuming), scores and draws; returns the
     summary. The run directory is locked and fingerprinted like a training stage's
     (`focus.files.rundir`): a finished run is left as it is, another configuration or code
     moves the old one aside."""
+    protocol = protocol or load_protocol()
     resolved = {
+        "protocol": protocol.name,
+        "protocol_models": {"agents": protocol.agents, "sizes": protocol.sizes},
         "dataset": str(dataset.resolve()),
         "source": source,
         "seed": seed,
@@ -53,7 +62,14 @@ def run_offline(
         "log_every": log_every,
         "agent_overrides": agent_overrides or {},
     }
-    segmented_recording(dataset, source)  # before anything is written
+    recording = segmented_recording(dataset, source)  # before anything is written
+    models = [load_agent_config(m, offline.preset, agent_overrides, protocol) for m in PROBE_MODELS]
+    if any(uses_object_pos(cfg) for cfg in models) and camera_of(recording, MODEL_SIZE) is None:
+        raise FocusError(
+            f"{dataset}: the {protocol.name} protocol's world models need each object's "
+            "position, from masks and depth through the camera: recording.yaml needs "
+            "camera_model and depth: true"
+        )
     fingerprint = {"config": config_digest(resolved), "code": provenance.code_digest(patterns=CODE)}
     with RunDirectory(out) as run_dir:
         if run_dir.claim(fingerprint) == "finished":
@@ -72,7 +88,7 @@ def run_offline(
             offline.context,
             offline.checkpoint_every,
         )
-        trained = train_world_models(data, out, schedule, seed, agent_overrides)
+        trained = train_world_models(data, out, schedule, seed, agent_overrides, protocol)
         write_curves(out / "metrics.csv", data.names, out / "curves.png")
         _draw(data, trained, manifest, out / "recon.png")
         summary = {

@@ -1,7 +1,8 @@
 """The probe's metrics and baselines, on numpy arrays (no torch, no simulator).
 
 Shapes: E episodes of T frames, S = N + 1 slots (objects 0..N-1, background N), H x W pixels.
-Images are in the world model's space: (..., 4, H, W) RGB-D in [-0.5, 0.5]. `select` (E, T)
+Images are in the world model's space: (..., C, H, W) RGB-D (C = 4) or RGB (C = 3) in
+[-0.5, 0.5]. `select` (E, T)
 picks the frames scored. IoU is pooled: intersections and unions summed over the selected
 frames, so frames where an object is hidden weigh nothing.
 """
@@ -11,6 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 CHANNELS = {"rgb": slice(0, 3), "depth": slice(3, 4)}
+
+
+def channels_of(images: np.ndarray) -> list[str]:
+    """The channel groups that images (..., C, H, W) have: rgb, and depth where C = 4."""
+    return [name for name, part in CHANNELS.items() if part.stop <= images.shape[-3]]
+
+
 # The columns of a probe's metrics.csv (one tidy row per score).
 METRIC_FIELDS = ["env", "updates", "model", "mode", "split", "object", "metric", "value", "frames"]
 _LOG_FLOOR = 1e-8
@@ -53,7 +61,7 @@ def masked_mse(
     channels: str,
 ) -> float:
     """Squared error over the selected pixels whose true label is `obj`, averaged over them
-    and over the channels `rgb` or `depth`; image broadcastable to target (E, T, 4, H, W)."""
+    and over the channels `rgb` or `depth`; image broadcastable to target (E, T, C, H, W)."""
     part = CHANNELS[channels]
     image = np.broadcast_to(image, target.shape)[select][:, part]
     squared = ((image - target[select][:, part]) ** 2).mean(1)  # (frames, H, W)

@@ -23,7 +23,6 @@ import torch
 from focus import provenance
 from focus.agents import load_agent_config, make_agent
 from focus.agents.agent import Agent
-from focus.agents.world_model import BATCH_KEYS
 from focus.config import to_dict
 from focus.data import Replay
 from focus.errors import FocusError
@@ -33,6 +32,7 @@ from focus.probe import metrics as pm
 from focus.probe.config import PROBE_MODELS as MODELS
 from focus.probe.config import ProbeConfig
 from focus.probe.dataset import load_split, motion_keys
+from focus.protocols import Protocol, load_protocol
 
 
 @dataclass
@@ -63,7 +63,7 @@ def predict(agent: Agent, episodes: dict[str, np.ndarray], context: int | None) 
     wm = agent.wm
     parts: dict[str, list[np.ndarray]] = {"image": [], "masks": [], "slots": []}
     for e in range(episodes["rgb"].shape[0]):
-        batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in BATCH_KEYS})
+        batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in agent.batch_keys})
         with agent.autocast():
             states = wm.observe(batch)[0] if context is None else wm.open_loop(batch, context)
             rec = wm.reconstruct(states.feature())
@@ -104,7 +104,7 @@ def _image_rows(image, target, truth, splits, names) -> list[tuple[str, str, str
     for split, selections in splits.items():
         for i, name in enumerate(names):
             count = int(selections[i].sum())
-            for channels in pm.CHANNELS:
+            for channels in pm.channels_of(target):
                 value = pm.masked_mse(image, target, truth, i, selections[i], channels)
                 rows.append((split, name, f"{channels}_mse", value, count))
     return rows
@@ -216,13 +216,17 @@ class Trained:
 
 
 def _build_models(
-    data: ProbeData, preset: str, seed: int, overrides: dict[str, Any] | None
+    data: ProbeData,
+    preset: str,
+    seed: int,
+    overrides: dict[str, Any] | None,
+    protocol: Protocol | None,
 ) -> dict[str, Agent]:
     obs_space, act_space = spaces(data.heldout, len(data.names))
     agents = {}
     for model in MODELS:
         torch.manual_seed(seed)
-        cfg = load_agent_config(model, preset, overrides)
+        cfg = load_agent_config(model, preset, overrides, protocol)
         agents[model] = make_agent(model, obs_space, act_space, cfg)
     shapes = {(a.cfg.batch_size, a.cfg.batch_length) for a in agents.values()}
     if len(shapes) != 1:
@@ -236,12 +240,13 @@ def train_world_models(
     schedule: Schedule,
     seed: int,
     agent_overrides: dict[str, Any] | None = None,
+    protocol: Protocol | None = None,
 ) -> Trained:
     """Trains FOCUS's and Dreamer's world models on identical batches of `data.train_dir`
     for `schedule.updates`, scoring both on the held-out split every `eval_every` (rows of
     metrics.csv; the baselines once, first) and logging train_<model>.csv. With
     `checkpoint_every`, resumes from `out/checkpoints` and continues exactly where it was."""
-    agents = _build_models(data, schedule.preset, seed, agent_overrides)
+    agents = _build_models(data, schedule.preset, seed, agent_overrides, protocol)
     batch_size, batch_length = agents["focus"].cfg.batch_size, agents["focus"].cfg.batch_length
     if data.train["rgb"].shape[1] < batch_length:
         raise FocusError(
@@ -332,10 +337,13 @@ def run_probe(
     seed: int,
     log_every: int,
     agent_overrides: dict[str, Any] | None = None,
+    protocol: Protocol | None = None,
 ) -> dict[str, Any]:
     """Trains both world models for `probe.updates`, scoring them every `probe.eval_every`;
     writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last.
-    `agent_overrides` apply to both models' configs. A rerun starts over."""
+    `agent_overrides` apply to both models' configs (over the protocol's). A rerun starts
+    over."""
+    protocol = protocol or load_protocol()
     manifest_path = data_dir / "dataset.json"
     if not manifest_path.exists():
         raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
@@ -359,7 +367,7 @@ def run_probe(
     schedule = Schedule(
         probe.preset, probe.updates, probe.eval_every, log_every, probe.context, None
     )
-    trained = train_world_models(data, out, schedule, seed, agent_overrides)
+    trained = train_world_models(data, out, schedule, seed, agent_overrides, protocol)
 
     from focus.probe.figures import showcase, write_curves, write_grid
 
@@ -369,6 +377,7 @@ def run_probe(
     write_grid(heldout, trained.predictions, names, title, out / "grid.png", episode, picks)
     summary = {
         "env": env_name,
+        "protocol": protocol.name,
         "seed": seed,
         "updates": probe.updates,
         "seconds_per_update": trained.seconds_per_update,

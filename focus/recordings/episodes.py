@@ -33,6 +33,7 @@ from focus.config import (
     CONFIG_DIR,
     NonNegativeInt,
     PositiveInt,
+    UnitFloat,
     build,
     merge,
     read_yaml,
@@ -54,6 +55,21 @@ class GivenMasks:
     ids: tuple[NonNegativeInt, ...] | None  # object i's label in the data; None: 0..N-1
 
 
+Row = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """The recording camera as a pinhole in the table-centre frame (metres), for object
+    positions from masks and depth (`focus.geometry.Camera`)."""
+
+    position: tuple[float, float, float]
+    # camera to world: rows of a 3 x 3 matrix whose columns are the right, down, forward axes
+    rotation: tuple[Row, Row, Row]
+    intrinsics: tuple[float, float, float, float]  # fx, fy, cx, cy in pixels of the images
+    image_size: tuple[PositiveInt, PositiveInt]  # the images' height and width, in pixels
+
+
 @dataclass(frozen=True)
 class Recording:
     """A dataset directory's `recording.yaml` over `config/recording.yaml`."""
@@ -67,6 +83,8 @@ class Recording:
     objects: tuple[str, ...]
     heldout_episodes: PositiveInt
     masks: GivenMasks
+    camera_model: CameraModel | None  # None: no object positions (the `code` protocol's)
+    object_pos_visible: UnitFloat  # positions update above this fraction of the most pixels seen
     # The `colour` and `sam2` mask sources' blocks, merged over the defaults; their types and
     # ranges are the sources' own (`focus.masks.settings`).
     colour: dict[str, Any]

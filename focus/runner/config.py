@@ -18,6 +18,7 @@ from focus.config import (
 from focus.errors import ConfigError
 from focus.offline.config import OfflineConfig
 from focus.probe.config import ProbeConfig, validate_schedule
+from focus.protocols import Protocol, load_protocol
 
 if TYPE_CHECKING:  # importing focus.envs would import the simulators' gymnasium: the
     # orchestrator's environment (Snakemake imports this module) has none
@@ -83,11 +84,16 @@ def budgets() -> list[str]:
     return sorted(p.stem for p in BUDGETS_DIR.glob("*.yaml"))
 
 
-def load_run_config(budget: str, overrides: dict[str, Any] | None = None) -> RunConfig:
+def load_run_config(
+    budget: str, overrides: dict[str, Any] | None = None, protocol: Protocol | None = None
+) -> RunConfig:
+    """The budget's file, the protocol's `run` overlay over it, then `overrides`."""
     path = BUDGETS_DIR / f"{budget}.yaml"
     if not path.exists():
         raise ConfigError(f"unknown budget '{budget}'; valid budgets: {', '.join(budgets())}")
-    config = build(RunConfig, merge(read_yaml(path), overrides or {}))
+    protocol = protocol or load_protocol()
+    data = merge(merge(read_yaml(path), protocol.run), overrides or {})
+    config = build(RunConfig, data)
     if config.budget != budget:
         raise ConfigError(f"{path}: budget must be '{budget}'")
     if config.agent_preset not in PRESETS:

@@ -25,10 +25,10 @@ from focus import provenance
 from focus.agents import load_agent_config, make_agent
 from focus.agents.config import CONTROL
 from focus.agents.control import RandomControl
-from focus.config import to_dict
+from focus.config import to_dict, union
 from focus.data import Replay
 from focus.envs import make_env
-from focus.envs.config import EnvConfig, load_env_config
+from focus.envs.config import EnvConfig, load_env_config, protocol_overrides
 from focus.envs.pool import EnvBatch, EnvPool, LocalEnvs
 from focus.errors import ConfigError, EnvWorkerError, FocusError
 from focus.files import checkpoint
@@ -41,6 +41,7 @@ from focus.files.rundir import (
     config_digest,
     read_json,
 )
+from focus.protocols import DEFAULT_PROTOCOL, load_protocol
 from focus.runner.config import RunConfig, check_rounds, load_run_config
 from focus.runner.train import Clocks, Session, reward_key, train
 
@@ -60,23 +61,31 @@ class RunSpec:
     source: Path | None = None  # adapt: the exploration run directory
     run_overrides: dict[str, Any] = field(default_factory=dict)
     agent_overrides: dict[str, Any] = field(default_factory=dict)
+    protocol: str = DEFAULT_PROTOCOL  # config/protocols/<protocol>.yaml
 
 
 class Run:
     def __init__(self, spec: RunSpec) -> None:
         self.spec = spec
-        self.cfg: RunConfig = load_run_config(spec.budget, spec.run_overrides)
+        self.protocol = load_protocol(spec.protocol)
+        self.cfg: RunConfig = load_run_config(spec.budget, spec.run_overrides, self.protocol)
         self.learns = spec.agent != CONTROL
         if not self.learns and (spec.stage != "explore" or spec.agent_overrides):
             raise ConfigError(
                 f"the {CONTROL} control runs only in the explore stage and has no agent config"
             )
         self.agent_cfg = (
-            load_agent_config(spec.agent, self.cfg.agent_preset, spec.agent_overrides)
+            load_agent_config(
+                spec.agent, self.cfg.agent_preset, spec.agent_overrides, self.protocol
+            )
             if self.learns
             else None
         )
-        self.env_cfg: EnvConfig = load_env_config(spec.env, self.cfg.env_overrides)
+        # The env's settings: the protocol's, then the budget's (every worker builds them).
+        self.env_overrides = union(
+            protocol_overrides(self.protocol, spec.env), self.cfg.env_overrides
+        )
+        self.env_cfg: EnvConfig = load_env_config(spec.env, self.env_overrides)
         self.task = None if spec.stage == "dense" else (spec.task or next(iter(self.env_cfg.tasks)))
         if self.task is not None and self.task not in self.env_cfg.tasks:
             raise FocusError(
@@ -124,6 +133,7 @@ class Run:
             "seed": spec.seed,
             "task": self.task,
             "budget": spec.budget,
+            "protocol": spec.protocol,
         }
 
     def resolved_config(self) -> dict[str, Any]:
@@ -173,9 +183,9 @@ class Run:
         their own: `envs.eval_workers`)."""
         spec = self.spec
         if num == 1 and not self.cfg.envs.overlap:
-            envs: EnvBatch = LocalEnvs([make_env(spec.env, **self.cfg.env_overrides)])
+            envs: EnvBatch = LocalEnvs([make_env(spec.env, **self.env_overrides)])
         else:
-            envs = EnvPool(spec.env, num, self.cfg.env_overrides)
+            envs = EnvPool(spec.env, num, self.env_overrides)
         opened.append(envs)
         return envs
 

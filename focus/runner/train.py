@@ -33,7 +33,7 @@ import torch
 from focus.agents.acting import ActingNets, Mode, PolicyState
 from focus.agents.agent import Agent
 from focus.agents.control import RandomControl, uniform_actions
-from focus.agents.world_model import BATCH_KEYS, OBS_KEYS
+from focus.agents.world_model import OBS_KEYS
 from focus.data import Replay
 from focus.envs.driver import Step, run_episodes
 from focus.envs.pool import Batch, EnvBatch
@@ -294,7 +294,7 @@ def _sample(s: Session) -> dict[str, np.ndarray] | None:
         return None
     if s.task is not None:
         batch["reward"] = batch[reward_key(s.task)]
-    batch = {k: batch[k] for k in BATCH_KEYS}
+    batch = {k: batch[k] for k in s.agent.batch_keys}
     bad = [k for k, v in batch.items() if v.dtype.kind == "f" and not np.isfinite(v).all()]
     if bad:
         raise TrainingDivergedError(

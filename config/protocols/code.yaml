@@ -1,0 +1,61 @@
+# What the authors' public code does (StefanoFerraro/FOCUS b8eb2a3; ../shared/AUTHORS-CODE.md,
+# row ids in the comments). Every value is a key of config/agents/, config/envs.yaml or
+# config/budgets/, so any one of them alone is an ablation (`--set`, `--agent-set`);
+# docs/fidelity.md says, row by row, what this reproduces and what not.
+protocol: code
+summary: >-
+  the authors' public code: each object's 3-D position in every world model, RGB only, actor
+  std in [1.1, 2.1), their cameras, cubes, spawns and metric definitions (docs/fidelity.md).
+run: {}
+agents:
+  all:
+    depth: false                       # A4: RGB only, in and out
+    symlog_vectors: true               # A3
+    object_pos: {encoder: true}        # A1: positions beside the proprio, every agent
+    ac:                                # G1: 2 sigmoid(softplus(x) / 2) + 0.1, in [1.1, 2.1)
+      std_form: softplus_sigmoid
+      min_std: 0.1
+      max_std: 2.0
+      entropy_task: 0.0                # G2: one entropy scale per agent, both actors
+      entropy_expl: 0.0
+  dreamer:
+    object_pos: {decoder: true}        # B1
+    ac: {entropy_task: 1.0e-4, entropy_expl: 1.0e-4}
+  p2e:
+    object_pos: {decoder: true}        # B1
+  apt:
+    object_pos: {decoder: true}        # B1
+  focus:
+    object_pos: {object_heads: true}   # B2: each object latent -> its position
+    objects: {extractor_act: relu, decoder_linear: false}  # C1, C2
+sizes:                                 # C1, C2 at each size: latent = 32 x decoder depth
+  paper:
+    objects: {extractor: {layers: 2, units: 512}, latent: 1536, decoder_depth: 48}
+  medium:
+    objects: {latent: 768}
+  small:
+    objects: {latent: 256}
+envs:
+  robosuite:
+    # J1: agentview moved by (+0.2, 0, +0.4) m: at (0.7, 0, 1.75), 45 deg down, fovy 45
+    camera: {lookat: [-0.19, 0.0, 0.86], distance: 1.2587, azimuth: 180.0, elevation: -45.0}
+    cube_half_size: 0.025              # J3: 5 cm cubes
+  maniskill:
+    camera_pose: {eye: [0.3, 0.0, 0.6], target: [-0.1, 0.0, 0.1]}  # J2: ManiSkill2's camera
+    camera_fov: 90.0
+    object_pos: {source: masks, visible: 0.4}  # A2: from masks and depth
+  envs:
+    rs_lift:
+      cube_rgba: [[1.0, 0.0, 0.0, 1.0]]                        # J3: plain red
+      spawn_noise: {x: 0.01, y: 0.03, yaw: 180.0}              # J4
+    rs_stack:
+      cube_rgba: [[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]]  # J3: red A, green B
+      spawn_xy: [[-0.189, 0.027], [0.023, -0.057]]             # J4: the authors' fixed poses
+      spawn_yaw: [150.0, 71.0]
+    ms_faucet:
+      camera_pose: {eye: [0.3, 0.0, 0.6], target: [-0.1, 0.0, 0.1]}
+      spawn_noise: {x: 0.05, y: 0.05, yaw: 15.0}
+    ms_banana:
+      spawn_noise: {x: 0.1, y: 0.1, yaw: 180.0}
+    ms_can:
+      spawn_noise: {x: 0.1, y: 0.1, yaw: 180.0}
