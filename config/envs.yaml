@@ -9,9 +9,11 @@ common:
   # or `masks`: each mask's centroid back-projected with depth, kept while the object shows
   # at most `visible` of the most pixels it has shown this episode (focus/envs/positions.py).
   object_pos: {source: simulator, visible: 0.4}
+  # What the tables' exploration metrics count (episodes.csv holds both definitions).
+  metrics: {contact: per_step, placements: count, angle: rotation}
 
 robosuite:
-  areas: {lo: 0.25, hi: 0.4, up_lo: 0.05}
+  areas: {lo: 0.25, hi: 0.4, up_lo: 0.05, left_side: positive_y}
   control_freq: 20
   reward_shaping: true        # the dense tasks use robosuite's shaped reward
   orientation_gain: 1.0       # fraction of the end-effector orientation error corrected per frame
@@ -26,7 +28,7 @@ robosuite:
   cube_rgba: null             # one plain RGBA per object; null: robosuite's wood textures
 
 maniskill:
-  areas: {lo: 0.4, hi: 0.5, up_lo: 0.1}
+  areas: {lo: 0.4, hi: 0.5, up_lo: 0.1, left_side: positive_y}
   control_mode: pd_ee_delta_pos
   robot: panda                # the plain Panda: one camera, no wrist camera
   sim_backend: physx_cpu

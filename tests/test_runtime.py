@@ -1,6 +1,7 @@
 """The training runtime on the real rs_lift env: run directories, adaptation, resume."""
 
 import csv
+import math
 import json
 import os
 import shutil
@@ -173,16 +174,30 @@ EXACT = {"episode", "frame", "steps", "updates", "worker"}
 FLOAT_REL = 1e-4
 
 
+def _plain_columns(rows: list[dict[str, float]]) -> list[dict[str, float]]:
+    """Rows without the metrics' two definitions, which the golden files predate: under the
+    text protocol each `_ours` column equals its plain one; `_authors` columns are new."""
+    plain = []
+    for row in rows:
+        for key in [k for k in row if k.endswith("_ours")]:
+            assert row[key] == row[key.removesuffix("_ours")] or math.isnan(row[key]), key
+        plain.append({k: v for k, v in row.items() if not k.endswith(("_ours", "_authors"))})
+    return plain
+
+
 def test_serial_loop_reproduces_the_loop_before_the_env_pool(tmp_path):
     """`envs: {num: 1, overlap: false}` is the loop as it was: the same episodes, updates,
     evaluations and train.csv as `tests/data/serial_explore/`, which the loop before the env
     pool wrote for this command (commits affac27 and 038aecb, the same files). Counts and rows
-    are exact; floats agree within `FLOAT_REL`, which allows for another CPU's rounding."""
+    are exact; floats agree within `FLOAT_REL`, which allows for another CPU's rounding. The
+    text protocol reproduces them: its object positions, metrics' second definitions and
+    config keys change none of these numbers."""
     overrides = {"explore": {"frames": 150}, "train_every": 10}
     overrides["envs"] = {"num": 1, "overlap": False}
     run_stage(RunSpec("explore", "rs_lift", "dreamer", 0, tmp_path, "ci", run_overrides=overrides))
     for name in ("episodes", "eval", "train"):
-        got, expected = _rows(tmp_path / f"{name}.csv"), _rows(GOLDEN / f"{name}.csv")
+        got = _plain_columns(_rows(tmp_path / f"{name}.csv"))
+        expected = _rows(GOLDEN / f"{name}.csv")
         if name == "episodes":
             assert [row.pop("worker") for row in got] == [0.0] * len(expected)
         assert len(got) == len(expected) and got[0].keys() == expected[0].keys(), name

@@ -13,6 +13,7 @@ checkpoint_every: 100
 log_every: 1
 replay_capacity: 10000
 keep_replay: true
+adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
 envs: {num: 2, overlap: true, eval_workers: 0}   # two worker processes; rounds of 2 episodes (100 frames);
 # evaluations between rounds, on them (a worker of their own would cost each run a build)
 env_overrides: {episode_steps: 25}

@@ -13,6 +13,7 @@ checkpoint_every: 10000
 log_every: 100
 replay_capacity: 2000000
 keep_replay: true
+adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
 # Ten worker processes, five more for the evaluations (a quarter of the time), the loop and
 # the learner fit a 16-core node; a round of 10 episodes (2500 frames) divides seed_frames,
 # eval_every, checkpoint_every and every milestone.

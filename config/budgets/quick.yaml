@@ -13,6 +13,7 @@ checkpoint_every: 500
 log_every: 5
 replay_capacity: 100000
 keep_replay: true
+adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
 # The serial loop: one process a job, two jobs at once on 2 cores. make reproduce on a 2-core
 # machine, one after the other: 31.0 min with it, 32.4 min with E = 2, overlap and an evaluation
 # worker, two such jobs at once; 37.9 min one such job at a time (README: The pipeline).

@@ -6,7 +6,12 @@ protocol: code
 summary: >-
   the authors' public code: each object's 3-D position in every world model, RGB only, actor
   std in [1.1, 2.1), their cameras, cubes, spawns and metric definitions (docs/fidelity.md).
-run: {}
+run:
+  # N1: adaptation keeps the world model and actor-critics, and starts with a fresh reward
+  # head, fresh optimisers, a fresh replay and a seed phase of random frames
+  keep_replay: false
+  adapt_start: {fresh_reward_head: true, fresh_optimizers: true, seed_phase: true}
+  replay_capacity: 500000              # agent steps (FIFO), as the authors' replay
 agents:
   all:
     depth: false                       # A4: RGB only, in and out
@@ -36,11 +41,17 @@ sizes:                                 # C1, C2 at each size: latent = 32 x deco
   small:
     objects: {latent: 256}
 envs:
+  common:
+    # M2, M3: contact and placements counted per agent step, divided by frames; the angle
+    # as the quaternion chord (episodes.csv holds both definitions either way)
+    metrics: {contact: per_frame, placements: per_frame, angle: chord}
   robosuite:
+    areas: {left_side: negative_y}     # M1: left at y < 0, so push `right` is y > 0
     # J1: agentview moved by (+0.2, 0, +0.4) m: at (0.7, 0, 1.75), 45 deg down, fovy 45
     camera: {lookat: [-0.19, 0.0, 0.86], distance: 1.2587, azimuth: 180.0, elevation: -45.0}
     cube_half_size: 0.025              # J3: 5 cm cubes
   maniskill:
+    areas: {left_side: negative_y}     # M1
     camera_pose: {eye: [0.3, 0.0, 0.6], target: [-0.1, 0.0, 0.1]}  # J2: ManiSkill2's camera
     camera_fov: 90.0
     object_pos: {source: masks, visible: 0.4}  # A2: from masks and depth

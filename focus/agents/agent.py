@@ -113,6 +113,28 @@ class Agent:
             state["expl_opt"] = self.expl.optimizer_state()
         return state
 
+    def _optimizer_states(self) -> dict[str, Any]:
+        states: dict[str, Any] = {"model_opt": self.model_opt.state_dict()}
+        states["task_opt"] = self.task.optimizer_state()
+        if self.expl is not None:
+            states["expl_opt"] = self.expl.optimizer_state()
+        return copy.deepcopy(states)
+
+    def adopt(self, state: dict[str, Any], fresh_reward_head: bool, fresh_optimizers: bool) -> None:
+        """Takes over a trained agent's `state` (the start of adaptation); with
+        `fresh_reward_head` this agent's own initial reward head stays, with
+        `fresh_optimizers` its own fresh optimisers (the authors' adaptation, N1)."""
+        head = copy.deepcopy(self.wm.reward_head.state_dict())
+        optimizers = self._optimizer_states()
+        self.load_state_dict(state)
+        if fresh_reward_head:
+            self.wm.reward_head.load_state_dict(head)
+        if fresh_optimizers:
+            self.model_opt.load_state_dict(optimizers["model_opt"])
+            self.task.load_optimizer_state(optimizers["task_opt"])
+            if self.expl is not None:
+                self.expl.load_optimizer_state(optimizers["expl_opt"])
+
     def load_state_dict(self, state: dict[str, Any]) -> None:
         # Optimisers keep tensors of a loaded state as they are: copy, so that this agent
         # and the source of `state` never share (and jointly mutate) their Adam moments.

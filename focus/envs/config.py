@@ -39,6 +39,17 @@ class Areas:
     lo: NonNegativeFloat
     hi: PositiveFloat
     up_lo: NonNegativeFloat
+    left_side: Literal["positive_y", "negative_y"]  # where `left` is; `right` is opposite
+
+
+@dataclass(frozen=True)
+class MetricDefinitions:
+    """The definitions that the plain columns of episodes.csv take (the tables read them);
+    both are written beside them (`focus.envs.metrics`)."""
+
+    contact: Literal["per_step", "per_frame"]  # contact steps / agent steps, or / frames
+    placements: Literal["count", "per_frame"]  # agent steps in an area, or those / frames
+    angle: Literal["rotation", "chord"]  # rotation angle, or quaternion chord (~ angle / 2)
 
 
 @dataclass(frozen=True)
@@ -128,6 +139,7 @@ class EnvConfig:
     action_repeat: PositiveInt
     episode_steps: PositiveInt  # agent steps
     areas: Areas
+    metrics: MetricDefinitions
     object_pos: ObjectPositions
     sim: RobosuiteSim | ManiSkillSim  # the simulator's own settings
 

@@ -54,7 +54,7 @@ def run_episodes(
     """One episode per seed on envs 0..n-1; returns each episode's metrics row."""
     n = len(seeds)
     obs, infos = envs.reset(seeds)
-    metrics = [EpisodeMetrics(envs.tasks, envs.movable) for _ in range(n)]
+    metrics = [EpisodeMetrics(envs.config, envs.movable) for _ in range(n)]
     zero = np.zeros(envs.action_space.shape, np.float32)
     for i in range(n):
         metrics[i].reset(infos[i])

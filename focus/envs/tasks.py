@@ -3,7 +3,8 @@
 Positions are of the first object, relative to the workspace origin (robosuite: table centre
 with z measured from the table top; ManiSkill: scene origin with z measured from the object's
 initial height). Axes: x points away from the robot (far > 0, close < 0), y to the robot's
-left (left > 0, right < 0), z up.
+left, z up; `left` is at y > 0 (ours) or y < 0 (the authors' code), as `areas.left_side`
+says, and `right` opposite.
 """
 
 from __future__ import annotations
@@ -15,9 +16,12 @@ import numpy as np
 from focus.envs.config import Areas
 
 
-def area_flags(position: np.ndarray, areas: Areas) -> dict[str, bool]:
-    """Which placement areas the position lies in."""
+def area_flags(position: np.ndarray, areas: Areas, left_side: str | None = None) -> dict[str, bool]:
+    """Which placement areas the position lies in; `left_side` (positive_y or negative_y)
+    replaces the config's."""
     x, y, z = (float(c) for c in position)
+    if (left_side or areas.left_side) == "negative_y":
+        y = -y
 
     def band(value: float) -> bool:
         return areas.lo <= abs(value) <= areas.hi

@@ -47,6 +47,15 @@ class EnvsConfig:
 
 
 @dataclass(frozen=True)
+class AdaptStart:
+    """How adaptation starts from the exploration run (the authors' code: all fresh, N1)."""
+
+    fresh_reward_head: bool  # the reward head starts from its initial weights
+    fresh_optimizers: bool  # the optimisers start without their moments
+    seed_phase: bool  # `seed_frames` of uniform random actions first, no updates meanwhile
+
+
+@dataclass(frozen=True)
 class RunConfig:
     budget: str
     agent_preset: str
@@ -62,6 +71,7 @@ class RunConfig:
     log_every: PositiveInt  # updates between rows of train.csv
     replay_capacity: PositiveInt  # agent steps
     keep_replay: bool  # adaptation continues with the exploration replay
+    adapt_start: AdaptStart
     env_overrides: dict[str, Any]  # applied to every env of the budget
     envs: EnvsConfig
     probe: ProbeConfig

@@ -112,6 +112,12 @@ class Run:
                 f"{source} is the {made[0]} run of {made[2]} on {made[1]}; adapting {spec.agent} "
                 f"on {spec.env} needs an explore run of {spec.agent} on {spec.env}"
             )
+        made_under = summary.get("protocol", "text")
+        if made_under != spec.protocol:
+            raise FocusError(
+                f"{source} was explored under the {made_under} protocol; adapting under "
+                f"{spec.protocol} needs an exploration run of the {spec.protocol} protocol"
+            )
         try:
             source_config = yaml.safe_load((source / "config.yaml").read_text())
         except (OSError, yaml.YAMLError):
@@ -226,7 +232,7 @@ class Run:
             rng=rng,
             task=self.task,
             mode=ACTING_MODE[spec.stage],
-            random_phase=spec.stage != "adapt",
+            random_phase=spec.stage != "adapt" or self.cfg.adapt_start.seed_phase,
             stage_frames=self.stage_frames,
             checkpoints=self.dir / "checkpoints",
             clocks=Clocks.of(self.cfg),
@@ -267,7 +273,8 @@ class Run:
         state = checkpoint.load_latest(source / "checkpoints")
         if state is None:
             raise FocusError(f"{source} has no checkpoint to adapt from")
-        self.s.agent.load_state_dict(state["agent"])
+        start = self.cfg.adapt_start
+        self.s.agent.adopt(state["agent"], start.fresh_reward_head, start.fresh_optimizers)
         if self.cfg.keep_replay:
             self.s.replay.link_from(source / "replay")
 
