@@ -37,7 +37,7 @@ loss:
   mask: 1.0
   object_recon: 1.0
   object_pos: 1.0
-model_opt: {lr: 3.0e-4, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6}
+model_opt: {lr: 3.0e-4, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6, decay_per_step: false}
 ac:
   actor: {layers: 4, units: 400}
   critic: {layers: 4, units: 400}
@@ -51,6 +51,6 @@ ac:
   lambda: 0.95
   target_every: 100
   reward_norm_momentum: 0.95
-  actor_opt: {lr: 8.0e-5, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6}
-  critic_opt: {lr: 8.0e-5, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6}
-exploration: {kind: none, k: 30, ensemble: 5, chunk_mb: 64}
+  actor_opt: {lr: 8.0e-5, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6, decay_per_step: false}
+  critic_opt: {lr: 8.0e-5, eps: 1.0e-5, clip: 100.0, weight_decay: 1.0e-6, decay_per_step: false}
+exploration: {kind: none, k: 30, ensemble: 5, ensemble_loss: mse, reward_grad: false, chunk_mb: 64}

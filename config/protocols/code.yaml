@@ -15,6 +15,8 @@ run:
 agents:
   all:
     depth: false                       # A4: RGB only, in and out
+    model_opt: {decay_per_step: true}  # F1: w <- (1 - 1e-6) w every step
+
     symlog_vectors: true               # A3
     object_pos: {encoder: true}        # A1: positions beside the proprio, every agent
     ac:                                # G1: 2 sigmoid(softplus(x) / 2) + 0.1, in [1.1, 2.1)
@@ -23,11 +25,14 @@ agents:
       max_std: 2.0
       entropy_task: 0.0                # G2: one entropy scale per agent, both actors
       entropy_expl: 0.0
+      actor_opt: {decay_per_step: true}   # F1
+      critic_opt: {decay_per_step: true}
   dreamer:
     object_pos: {decoder: true}        # B1
     ac: {entropy_task: 1.0e-4, entropy_expl: 1.0e-4}
   p2e:
     object_pos: {decoder: true}        # B1
+    exploration: {ensemble_loss: l2_norm, reward_grad: true}  # H2
   apt:
     object_pos: {decoder: true}        # B1
   focus:

@@ -101,6 +101,7 @@ class OptimConfig:
     eps: PositiveFloat
     clip: PositiveFloat
     weight_decay: NonNegativeFloat
+    decay_per_step: bool  # the weights shrink by weight_decay a step (not lr * weight_decay)
 
 
 @dataclass(frozen=True)
@@ -130,6 +131,12 @@ class ExplorationConfig:
     kind: Literal["none", "pbe_objects", "pbe_deter", "ensemble"]
     k: PositiveInt
     ensemble: PositiveInt
+    # Plan2Explore's ensemble loss: the squared error (mse) or the L2 norm of the error
+    # (l2_norm), averaged over members and samples
+    ensemble_loss: Literal["mse", "l2_norm"]
+    # Plan2Explore: the disagreement's gradient reaches the actor through the imagined
+    # features and actions (the authors' code), or not
+    reward_grad: bool
     chunk_mb: PositiveInt  # memory budget of one distance chunk in the k-NN entropy
 
 

@@ -95,7 +95,8 @@ class Ensemble(nn.Module):
 
 class Disagreement(Exploration):
     """Plan2Explore: the variance across ensemble members, averaged over embedding dims; the
-    reward of state t+1 is the disagreement about the transition (s_t, a_t)."""
+    reward of state t+1 is the disagreement about the transition (s_t, a_t). With
+    `reward_grad`, the reward is differentiable in the imagined features and actions."""
 
     def __init__(self, wm: WorldModel, action_dim: int, cfg: AgentConfig) -> None:
         feature = wm.rssm.feature_dim
@@ -104,11 +105,14 @@ class Disagreement(Exploration):
         self.ensemble.to(device)
         self.opt = make_optimizer(self.ensemble.parameters(), cfg.model_opt)
         self.clip = cfg.model_opt.clip
+        self.cfg = cfg.exploration
 
     def reward(self, features: torch.Tensor, states: State, actions: torch.Tensor) -> torch.Tensor:
-        inputs = torch.cat([features[:-1].detach(), actions.detach()], -1)
+        grad = self.cfg.reward_grad
+        inputs = torch.cat([features[:-1], actions], -1)
+        inputs = inputs if grad else inputs.detach()
         steps, batch = inputs.shape[:2]
-        with torch.no_grad():
+        with torch.set_grad_enabled(grad and torch.is_grad_enabled()):
             predictions = self.ensemble(inputs.reshape(steps * batch, -1))
         disagreement = predictions.float().var(0).mean(-1).reshape(steps, batch)
         return torch.cat([torch.zeros_like(disagreement[:1]), disagreement])
@@ -121,7 +125,11 @@ class Disagreement(Exploration):
         inputs = torch.cat([feature, batch["action"][:, 1:]], -1)
         target = embed[:, 1:].detach()
         prediction = self.ensemble(inputs.reshape(-1, inputs.shape[-1]))
-        loss = ((prediction - target.reshape(1, -1, target.shape[-1])) ** 2).mean()
+        error = prediction - target.reshape(1, -1, target.shape[-1])
+        if self.cfg.ensemble_loss == "l2_norm":
+            loss = error.float().norm(dim=-1).mean()
+        else:
+            loss = (error**2).mean()
         optimize(self.opt, loss, self.clip)
         return {"ensemble_loss": loss.detach()}
 

@@ -11,7 +11,10 @@ from focus.agents.config import OptimConfig
 
 
 def make_optimizer(params: Iterator[nn.Parameter], cfg: OptimConfig) -> torch.optim.Optimizer:
-    return torch.optim.AdamW(params, lr=cfg.lr, eps=cfg.eps, weight_decay=cfg.weight_decay)
+    """AdamW; its decay shrinks the weights by lr * weight_decay a step, or, with
+    `decay_per_step` (the authors' code), by weight_decay a step whatever the lr."""
+    decay = cfg.weight_decay / cfg.lr if cfg.decay_per_step else cfg.weight_decay
+    return torch.optim.AdamW(params, lr=cfg.lr, eps=cfg.eps, weight_decay=decay)
 
 
 def optimize(optimizer: torch.optim.Optimizer, loss: torch.Tensor, clip: float) -> torch.Tensor:
