@@ -3,6 +3,7 @@
 # here changes only the keys it names, a list replaces the whole list), so it holds only what
 # differs.
 budget: ci                     # run settings: config/budgets/ci.yaml
+protocols: [text, code]        # both readings, side by side
 scale: >-
   CI SCALE: a few hundred frames per run; a test of the pipeline, not a result.
 envs: [rs_lift]

@@ -3,6 +3,9 @@
 # paper's scale.
 # The base of the overlays config/ci.yaml and config/paper.yaml (`--configfile`).
 budget: quick                  # run settings: config/budgets/quick.yaml
+# Which readings of the paper run, side by side (config/protocols/<name>.yaml; docs/fidelity.md):
+# text (the paper's text) and code (the authors' public code). Results: results/<protocol>/.
+protocols: [text]
 scale: >-
   QUICK SCALE: a few thousand frames per run, one seed, small agents, robosuite envs only.
   It exercises every stage of the paper's protocol; its numbers are not comparable to the

@@ -28,10 +28,16 @@ def _check_env(args: argparse.Namespace) -> None:
     from focus.envs.check import check_env
 
     card = check_env(args.env, Path(args.out), seed=args.seed)
-    print(
-        f"{args.env}: objects {card['object_pixels_at_reset']} px at reset, "
-        f"{card['agent_steps_per_s']['random']:.1f} agent steps/s; card in {args.out}"
-    )
+    for protocol, entry in card["protocols"].items():
+        seen = entry["area_centres_in_view"]
+        inside = ", ".join(a for a, v in seen.items() if v) or "none"
+        outside = ", ".join(a for a, v in seen.items() if not v) or "none"
+        print(
+            f"{args.env} ({protocol}): objects {entry['object_pixels_at_reset']} px at reset, "
+            f"{entry['agent_steps_per_s']['random']:.1f} agent steps/s; area centres in the "
+            f"image: {inside}; outside: {outside}"
+        )
+    print(f"card in {args.out}")
 
 
 def _assets(args: argparse.Namespace) -> None:

@@ -45,7 +45,9 @@ class Protocol:
 
 
 def protocols() -> list[str]:
-    return sorted(p.stem for p in PROTOCOLS_DIR.glob("*.yaml"))
+    """The protocols of config/protocols/, the default (the paper's text) first."""
+    names = sorted(p.stem for p in PROTOCOLS_DIR.glob("*.yaml"))
+    return sorted(names, key=lambda name: name != DEFAULT_PROTOCOL)
 
 
 def load_protocol(name: str = DEFAULT_PROTOCOL) -> Protocol:

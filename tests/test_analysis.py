@@ -25,15 +25,24 @@ METRICS = ["contact", "pos_disp", "ang_disp"] + [
 ]
 
 
-def _run(root: Path, stage: str, env: str, agent: str, seed: int, rows: list[dict], task=None):
-    parts = [stage, env, *([task] if stage == "adapt" else []), agent, f"seed{seed}"]
+def _run(
+    root: Path,
+    stage: str,
+    env: str,
+    agent: str,
+    seed: int,
+    rows: list[dict],
+    task=None,
+    protocol="text",
+):
+    parts = [protocol, stage, env, *([task] if stage == "adapt" else []), agent, f"seed{seed}"]
     run_dir = root.joinpath(*parts)
     run_dir.mkdir(parents=True)
     pd.DataFrame(rows).to_csv(run_dir / "episodes.csv", index=False)
     evals = [{"frame": r["frame"], "return": r["return"]} for r in rows]
     pd.DataFrame(evals).to_csv(run_dir / "eval.csv", index=False)
     summary = {"stage": stage, "env": env, "agent": agent, "seed": seed, "task": task or "push"}
-    summary.update(frames=rows[-1]["frame"], budget="test")
+    summary.update(frames=rows[-1]["frame"], budget="test", protocol=protocol)
     (run_dir / "summary.json").write_text(json.dumps(summary))
 
 
@@ -44,9 +53,10 @@ def _episode(frame: int, found: float, contact: float, ret: float = 0.0) -> dict
     return row
 
 
-def _scope(tmp_path: Path, seeds: list[int], offline: dict | None = None):
+def _scope(tmp_path: Path, seeds: list[int], offline: dict | None = None, protocols=("text",)):
     config = pipeline_config("ci.yaml")
     config.update(envs=["rs_lift"], agents=["focus", "dreamer"], seeds=seeds, offline=offline)
+    config.update(protocols=list(protocols))
     scope_file = tmp_path / "scope.yaml"
     scope_file.write_text(yaml.safe_dump(config))
     return load_scope(scope_file)
@@ -92,7 +102,7 @@ def synthetic(tmp_path):
     )
     # The offline world models' run, of another kind, beside the training runs: its summary,
     # scores (the probe's format) and figures.
-    offline = results / "offline" / "colour"
+    offline = results / "text" / "offline" / "colour"
     offline.mkdir(parents=True)
     summary = {"dataset": str(results / "recordings" / "rs_stack"), "source": "colour", "seed": 0}
     summary |= {"name": "rs_stack", "updates": 300, "offline": {"preset": "small"}}
@@ -117,9 +127,9 @@ def synthetic(tmp_path):
 def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     results, scope, out = synthetic
     stages.run_aggregate(results, scope, out)
-    runs = pd.read_csv(out / "data" / "runs.csv")
+    runs = pd.read_csv(out / "text" / "data" / "runs.csv")
     assert sorted(runs.stage) == ["dense", "dense", "explore", "explore", "explore"]
-    t1 = pd.read_csv(out / "data" / "table1_sparse_found.csv")
+    t1 = pd.read_csv(out / "text" / "data" / "table1_sparse_found.csv")
     cell = t1[(t1.agent == "focus") & (t1.column == "RedCube Push")].iloc[0]
     assert cell["mean"] == 3.0 and cell["std"] == pytest.approx(math.sqrt(2.0))
     assert cell["seeds"] == 2 and cell["paper"] == 0.67 and cell["status"] == "ok"
@@ -129,7 +139,7 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     assert p2e["status"] == "agent not planned"
     faucet = t1[(t1.agent == "focus") & (t1.column == "Faucet Turn")].iloc[0]
     assert "needs downloaded assets: run `focus assets download`" in faucet["status"]
-    t2 = pd.read_csv(out / "data" / "table2_exploration.csv")
+    t2 = pd.read_csv(out / "text" / "data" / "table2_exploration.csv")
     contact = t2[(t2.env == "rs_lift") & (t2.agent == "focus") & (t2.metric == "contact")].iloc[0]
     assert contact["mean"] == pytest.approx(0.2)  # seed means 0.2 and 0.2
     assert contact["std"] == pytest.approx(0.0) and contact["paper"] == 0.04
@@ -139,20 +149,20 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     assert faucet_pos.status.eq("not applicable").all()
     # The paper's layout, of what ran: cells `ours ± sd (paper)`, one sentence per env or
     # agent left out, never a cell for it.
-    markdown = (out / "tables" / "table1_sparse_found.md").read_text()
+    markdown = (out / "text" / "tables" / "table1_sparse_found.md").read_text()
     assert "| agent | RedCube Push |\n|---|---|\n| FOCUS | 3.00 ± 1.41 (0.67) |" in markdown
     assert "Faucet Turn" not in markdown.split("\n\n")[1]
     assert markdown.count("did not run:") == 6  # rs_stack, three ManiSkill envs, P2E, APT
-    latex = (out / "tables" / "table1_sparse_found.tex").read_text()
+    latex = (out / "text" / "tables" / "table1_sparse_found.tex").read_text()
     assert r"FOCUS & 3.00 $\pm$ 1.41 (0.67) \\" in latex
-    table2 = (out / "tables" / "table2_exploration.md").read_text()
+    table2 = (out / "text" / "tables" / "table2_exploration.md").read_text()
     header = "| env | agent | " + " | ".join(METRICS) + " |"
     rows = [line for line in table2.splitlines() if line.startswith("|")]
     assert rows[0] == header and len(rows) == 2 + 3  # FOCUS, Dreamer, the control
     assert rows[2].startswith("| Red cube | FOCUS | 0.20 ± 0.00 (0.04) | 0.40 ± 0.00 (0.15) |")
     assert rows[3].startswith("|  | Dreamer | 0.00 ± 0.00 (0) |")
     assert rows[4].startswith("|  | Random (our control) | n/a (—) |")
-    curves = pd.read_csv(out / "data" / "curves_dense.csv")
+    curves = pd.read_csv(out / "text" / "data" / "curves_dense.csv")
     last = curves[(curves.agent == "focus") & (curves.frame == 500)].iloc[0]
     assert last["mean"] == 4.0 and last["se"] == pytest.approx(1.0)  # std sqrt(2) / sqrt(2)
 
@@ -180,9 +190,11 @@ def test_figures_and_report(synthetic):
     images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     assert images and all((out / image).exists() for image in images)
     for stem in ("exploration_over_time", "adaptation", "dense_tasks", "offline_recon"):
-        assert f"![{stem}](figures/{stem}.png)\n*{CAPTIONS[stem]}*" in text
+        assert f"![{stem}](text/figures/{stem}.png)\n*{CAPTIONS[stem]}*" in text
     assert "| rs_stack | red | 10 | 0.750 / 0.250 | 0.0100 / 0.0200 / — | yes | yes |" in text
-    assert _control_pixels(out / "figures" / "exploration_over_time.png") == 0  # no control runs
+    assert (
+        _control_pixels(out / "text" / "figures" / "exploration_over_time.png") == 0
+    )  # no control runs
 
 
 def test_snakemake_report_has_the_reports_captions():
@@ -220,22 +232,22 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     out = tmp_path / "reports"
     scope = _scope(tmp_path, [0, 1])
     stages.run_aggregate(results, scope, out)
-    t2 = pd.read_csv(out / "data" / "table2_exploration.csv")
+    t2 = pd.read_csv(out / "text" / "data" / "table2_exploration.csv")
     control = t2[(t2.env == "rs_lift") & (t2.agent == published.CONTROL)].set_index("metric")
     assert control.loc["contact", "mean"] == pytest.approx(0.1)
     assert control.loc["contact", "std"] == pytest.approx(math.sqrt(0.005))
     assert control["paper"].isna().all() and control.loc["contact", "seeds"] == 2
-    t1 = pd.read_csv(out / "data" / "table1_sparse_found.csv")
+    t1 = pd.read_csv(out / "text" / "data" / "table1_sparse_found.csv")
     found = t1[(t1.agent == published.CONTROL) & (t1.column == "RedCube Push")].iloc[0]
     assert found["mean"] == 0.0 and found["status"] == "ok" and math.isnan(found["paper"])
     assert (
         "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |"
-        in (out / "tables" / "table2_exploration.md").read_text()
+        in (out / "text" / "tables" / "table2_exploration.md").read_text()
     )
-    latex = (out / "tables" / "table1_sparse_found.tex").read_text()
+    latex = (out / "text" / "tables" / "table1_sparse_found.tex").read_text()
     assert r"Random (our control) & 0.00 $\pm$ 0.00 (---) \\" in latex
     stages.run_figures(results, scope, out)
-    assert _control_pixels(out / "figures" / "exploration_over_time.png") > 50
+    assert _control_pixels(out / "text" / "figures" / "exploration_over_time.png") > 50
     report = stages.run_report(results, scope, out).read_text()
     assert "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |" in report
     assert "| Random (our control) | 0.00 ± 0.00 (—) |" in report
@@ -262,3 +274,38 @@ def test_latex_escapes_every_special_character():
     caption = r"50\% of \$x\_1 \& \#\{a\}\textasciitilde{}\textasciicircum{}\textbackslash{} cmd"
     assert rf"\caption{{{caption}}}" in text
     assert r"P2E & 0.10 $\pm$ 0.07 (---) \\" in text
+
+
+def test_two_protocols_each_in_a_section_with_its_own_numbers(tmp_path):
+    """Runs of the text and code protocols aggregate into reports/<protocol>/, and REPORT.md
+    gives each protocol a section with its summary, its metric definitions and its numbers."""
+    results = tmp_path / "results"
+    ours = "contact per_step, placements count, angle rotation, left positive_y"
+    theirs = "contact per_frame, placements per_frame, angle chord, left negative_y"
+    for protocol, contact, definitions in (("text", 0.2, ours), ("code", 0.35, theirs)):
+        for agent in ("focus", "dreamer"):
+            _run(
+                results, "explore", "rs_lift", agent, 0, [_episode(250, 0, contact)], None, protocol
+            )
+            summary = results / protocol / "explore" / "rs_lift" / agent / "seed0" / "summary.json"
+            data = json.loads(summary.read_text())
+            summary.write_text(json.dumps(data | {"metrics": definitions}))
+    scope = _scope(tmp_path, [0], protocols=("text", "code"))
+    out = tmp_path / "reports"
+    stages.run_aggregate(results, scope, out)
+    stages.run_figures(results, scope, out)
+    for protocol, contact in (("text", 0.2), ("code", 0.35)):
+        t2 = pd.read_csv(out / protocol / "data" / "table2_exploration.csv")
+        cell = t2[(t2.agent == "focus") & (t2.metric == "contact")].iloc[0]
+        assert cell["mean"] == pytest.approx(contact)
+        assert (out / protocol / "figures" / "exploration_over_time.png").exists()
+    report = stages.run_report(results, scope, out).read_text()
+    assert "Protocols: `text`, `code`, each in a section of its own" in report
+    text_part, code_part = report.split("## Protocol `code`: ")
+    assert "## Protocol `text`: the paper's text" in text_part
+    assert code_part.startswith("the authors' public code")
+    assert "| Red cube | FOCUS | 0.20 ± 0.00" in text_part and "0.35" not in text_part
+    assert "| Red cube | FOCUS | 0.35 ± 0.00" in code_part and "0.20 ±" not in code_part
+    assert "take our definitions (SPEC section 9" in text_part
+    assert f"take the definitions {theirs}" in code_part
+    assert "(code/tables/table2_exploration.md)" in code_part

@@ -42,10 +42,13 @@ def test_check_env_writes_card(name, tmp_path):
     assert main(["check-env", name, "--out", str(tmp_path)]) == 0
     card = json.loads((tmp_path / "card.json").read_text())
     assert (tmp_path / "card.png").stat().st_size > 10_000
-    assert card["observation_spec"]["rgb"] == {"shape": [64, 64, 3], "dtype": "uint8"}
-    assert all(count > 0 for count in card["object_pixels_at_reset"].values())
-    assert card["agent_steps_per_s"]["random"] > 0
-    assert card["episodes"]["scripted"]["contact"] > 0
+    assert list(card["protocols"]) == ["text", "code"]  # a row of card.png each
+    for entry in card["protocols"].values():
+        assert entry["observation_spec"]["rgb"] == {"shape": [64, 64, 3], "dtype": "uint8"}
+        assert entry["observation_spec"]["object_pos"] == {"shape": [1, 3], "dtype": "float32"}
+        assert all(count > 0 for count in entry["object_pixels_at_reset"].values())
+        assert entry["agent_steps_per_s"]["random"] > 0
+        assert entry["episodes"]["scripted"]["contact_ours"] > 0
     assert set(card["versions"]) in ({"robosuite", "mujoco"}, {"mani_skill", "sapien"})
 
 

@@ -1,8 +1,8 @@
 """Run directories -> tidy pandas frames.
 
-Layout (written by the pipeline): `<results>/explore/<env>/<agent>/seed<k>/`,
-`<results>/dense/<env>/<agent>/seed<k>/`, `<results>/adapt/<env>/<task>/<agent>/seed<k>/`,
-`<results>/recon/<env>/recon_error.csv`.
+Layout (written by the pipeline; `<results>` is one protocol's, `results/<protocol>/`):
+`<results>/explore/<env>/<agent>/seed<k>/`, `<results>/dense/<env>/<agent>/seed<k>/`,
+`<results>/adapt/<env>/<task>/<agent>/seed<k>/`, `<results>/recon/<env>/recon_error.csv`.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ TRAINING_STAGES = ("explore", "adapt", "dense")
 
 
 def find_runs(results: Path) -> pd.DataFrame:
-    """One row per finished training run (a `summary.json` under results/<stage>/): stage,
-    env, task, agent, seed, path."""
+    """One row per finished training run (a `summary.json` under <results>/<stage>/): stage,
+    env, task, agent, seed, frames, budget, protocol, metric definitions, path."""
     rows = []
     found = [
         p for stage in TRAINING_STAGES for p in (Path(results) / stage).glob("**/summary.json")
@@ -39,10 +39,13 @@ def find_runs(results: Path) -> pd.DataFrame:
                 "seed": int(info["seed"]),
                 "frames": int(info["frames"]),
                 "budget": info.get("budget", ""),
+                "protocol": info.get("protocol", "text"),
+                "metrics": info.get("metrics", ""),
                 "path": str(summary.parent),
             }
         )
-    return pd.DataFrame(rows, columns=[*RUN_KEYS, "frames", "budget", "path"])
+    columns = [*RUN_KEYS, "frames", "budget", "protocol", "metrics", "path"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _read_each(runs: pd.DataFrame, name: str) -> pd.DataFrame:

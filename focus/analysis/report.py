@@ -1,7 +1,8 @@
 """REPORT.md, laid out like the paper with ours beside it: the scale of the run and what it
-leaves out (a sentence each), Tables 1 and 2 in the paper's layout, each agent against the
-random control, the figures inline with their captions, the world-model probe, the
-reconstructions and the offline world models."""
+leaves out (a sentence each), then one section per protocol (the reading of the paper that
+produced its numbers): Tables 1 and 2 in the paper's layout, each agent against the random
+control, the figures inline with their captions, the world-model probe, the reconstructions
+and the offline world models."""
 
 from __future__ import annotations
 
@@ -14,13 +15,15 @@ import pandas as pd
 from focus.analysis import published, tables
 from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
+from focus.protocols import Protocol
 
 
 @dataclass(frozen=True)
 class Inputs:
-    """What the report reads, all from `reports/` (written by aggregate and figures)."""
+    """What one protocol's section reads, all from `reports/<protocol>/` (written by
+    aggregate and figures)."""
 
-    scope: Scope
+    protocol: Protocol
     runs: pd.DataFrame  # data/runs.csv
     table1: pd.DataFrame  # tidy Table 1
     table2: pd.DataFrame  # tidy Table 2
@@ -47,7 +50,7 @@ def _versus_control(agent: pd.Series, control: pd.Series, seeds: int) -> str:
 
 
 def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
-    lines = ["", "## Against the random control", ""]
+    lines = ["", "### Against the random control", ""]
     if published.CONTROL not in scope.controls:
         return [*lines, "No random control in this pipeline config."]
     agents = [a for a in published.AGENTS if a in scope.agents]
@@ -116,44 +119,52 @@ def _recon_table(recon: pd.DataFrame) -> list[str]:
     return [*lines, ""]
 
 
-def render(inputs: Inputs, out_dir: Path) -> str:
-    scope, runs = inputs.scope, inputs.runs
+def _definitions(runs: pd.DataFrame) -> str:
+    """Which definitions the section's exploration metrics take (from its runs)."""
+    if runs.empty or "metrics" not in runs or runs["metrics"].isna().all():
+        return ""
+    used = sorted(set(runs["metrics"].dropna()))
+    ours = "contact per_step, placements count, angle rotation, left positive_y"
+    if used == [ours]:
+        return (
+            "Exploration metrics take our definitions (SPEC section 9: contact per agent "
+            "step, placements counted, the rotation angle, left at y > 0); the paper's "
+            "published values came from the authors' (contact and placements per frame, "
+            "about half ours; the quaternion chord, about half the angle; left and right "
+            "mirrored): read the parentheses with that in mind."
+        )
+    return (
+        f"Exploration metrics take the definitions {'; '.join(used)} (episodes.csv holds "
+        "ours and the authors' both); with the authors' (per frame, chord, left at y < 0) "
+        "they are defined as the paper's published values were."
+    )
+
+
+def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
+    """The section of one protocol: its runs, tables, figures, probe and offline models."""
+    runs, protocol = inputs.runs, inputs.protocol
+    name = protocol.name
     figures = {path.stem: path for path in inputs.figures}
-    envs = [f"{published.TABLE2_ENVS.get(e, e)} (`{e}`)" for e in scope.envs]
-    explorers = ", ".join(published.AGENT_LABELS[a] for a in published.ROWS if a in scope.explorers)
     lines = [
-        "# FOCUS reproduction report",
+        f"## Protocol `{name}`: {protocol.summary}",
         "",
-        f"**Budget `{scope.budget}`.** {scope.scale}",
+        f"{len(runs)} finished runs; frames per run: explore {_frames(runs, 'explore')}, "
+        f"adapt {_frames(runs, 'adapt')}, dense {_frames(runs, 'dense')}. " + _definitions(runs),
         "",
-        f"Envs run: {', '.join(envs)}. Agents: {explorers}. "
-        f"Seeds: {', '.join(map(str, scope.seeds))}. {len(runs)} finished runs; frames per "
-        f"run: explore {_frames(runs, 'explore')}, adapt {_frames(runs, 'adapt')}, dense "
-        f"{_frames(runs, 'dense')}.",
-        "",
-        "A cell is ours, mean ± standard deviation over seeds, with the paper's number in "
-        "parentheses (means of 3 seeds of 2M-frame runs; — where the paper has none). "
-        f"{published.AGENT_LABELS[published.CONTROL]} takes uniform random actions.",
-        "",
-    ]
-    missing = tables.not_run(scope)
-    if missing:
-        lines += ["Not in this report:", "", *(f"- {line}" for line in missing), ""]
-    lines += [
-        "## Table 1: sparse rewards found during exploration (episodes)",
+        "### Table 1: sparse rewards found during exploration (episodes)",
         "",
         tables.markdown(tables.table1_layout(inputs.table1, scope)).rstrip(),
         "",
-        "## Table 2: exploration metrics (per episode, averaged over the stage)",
+        "### Table 2: exploration metrics (per episode, averaged over the stage)",
         "",
         tables.markdown(tables.table2_layout(inputs.table2, scope)).rstrip(),
     ]
     lines += _against_control(scope, inputs.table2)
-    lines += ["", "## Figures", ""]
+    lines += ["", f"### Figures ({name})", ""]
     for stem in ("exploration_over_time", "adaptation", "dense_tasks"):
         lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
     lines += [
-        "## World-model probe: do FOCUS's masks follow moving objects?",
+        f"### World-model probe ({name}): do FOCUS's masks follow moving objects?",
         "",
         "Not in the paper: FOCUS and Dreamer world models trained on identical batches of "
         "scripted interaction episodes, scored on held-out episodes against baselines that "
@@ -163,20 +174,53 @@ def render(inputs: Inputs, out_dir: Path) -> str:
         "",
     ]
     for env in scope.probe_envs:
-        for name in ("curves", "grid"):
-            stem = f"probe_{name}_{env}"
-            lines += _figure(figures, stem, f"{env}: {CAPTIONS[f'probe_{name}']}", out_dir)
-    lines += ["## Reconstructions", "", *_recon_table(inputs.recon)]
+        for kind in ("curves", "grid"):
+            stem = f"probe_{kind}_{env}"
+            lines += _figure(figures, stem, f"{env}: {CAPTIONS[f'probe_{kind}']}", out_dir)
+    lines += [f"### Reconstructions ({name})", "", *_recon_table(inputs.recon)]
     for env in scope.recon_envs:
         stem = f"reconstructions_{env}"
         lines += _figure(figures, stem, f"{env}: {CAPTIONS['reconstructions']}", out_dir)
-    lines += ["## Offline world models on recorded robot episodes", "", *inputs.offline, ""]
+    lines += [
+        f"### Offline world models on recorded robot episodes ({name})",
+        "",
+        *inputs.offline,
+        "",
+    ]
     for stem in ("offline_curves", "offline_recon"):
         lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
     lines += [
-        "Tables as files: [Table 1](tables/table1_sparse_found.md), "
-        "[Table 2](tables/table2_exploration.md) (also LaTeX); every cell with its status, for "
-        "tools: `data/table1_sparse_found.csv`, `data/table2_exploration.csv`.",
+        f"Tables as files: [Table 1]({name}/tables/table1_sparse_found.md), "
+        f"[Table 2]({name}/tables/table2_exploration.md) (also LaTeX); every cell with its "
+        f"status, for tools: `{name}/data/table1_sparse_found.csv`, "
+        f"`{name}/data/table2_exploration.csv`.",
         "",
     ]
+    return lines
+
+
+def render(scope: Scope, sections: list[Inputs], out_dir: Path) -> str:
+    envs = [f"{published.TABLE2_ENVS.get(e, e)} (`{e}`)" for e in scope.envs]
+    explorers = ", ".join(published.AGENT_LABELS[a] for a in published.ROWS if a in scope.explorers)
+    names = ", ".join(f"`{inputs.protocol.name}`" for inputs in sections)
+    lines = [
+        "# FOCUS reproduction report",
+        "",
+        f"**Budget `{scope.budget}`.** {scope.scale}",
+        "",
+        f"Envs run: {', '.join(envs)}. Agents: {explorers}. "
+        f"Seeds: {', '.join(map(str, scope.seeds))}. Protocols: {names}, each in a section "
+        "of its own: every number below is of the protocol whose section holds it "
+        "(docs/fidelity.md: what each reading does).",
+        "",
+        "A cell is ours, mean ± standard deviation over seeds, with the paper's number in "
+        "parentheses (means of 3 seeds of 2M-frame runs; — where the paper has none). "
+        f"{published.AGENT_LABELS[published.CONTROL]} takes uniform random actions.",
+        "",
+    ]
+    missing = tables.not_run(scope)
+    if missing:
+        lines += ["Not in this report:", "", *(f"- {line}" for line in missing), ""]
+    for inputs in sections:
+        lines += _section(scope, inputs, out_dir)
     return "\n".join(lines)

@@ -14,6 +14,7 @@ from focus.errors import FocusError
 @dataclass(frozen=True)
 class Scope:
     budget: str  # the run settings of every run (config/budgets/<budget>.yaml)
+    protocols: tuple[str, ...]  # results/<protocol>/ and reports/<protocol>/ each
     scale: str  # one line saying how this scale relates to the paper's
     envs: tuple[str, ...]
     agents: tuple[str, ...]
@@ -44,6 +45,7 @@ def load_scope(path: Path) -> Scope:
     try:
         return Scope(
             budget=data["budget"],
+            protocols=tuple(data["protocols"]),
             scale=data["scale"],
             envs=tuple(data["envs"]),
             agents=tuple(data["agents"]),

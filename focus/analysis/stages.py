@@ -1,4 +1,6 @@
-"""The three analysis stages of the pipeline: aggregate, figures, report."""
+"""The three analysis stages of the pipeline: aggregate, figures, report. Each protocol's
+results (`results/<protocol>/`) give that protocol's data, tables and figures
+(`reports/<protocol>/`); REPORT.md has a section per protocol."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import pandas as pd
 from focus.analysis import aggregate, figures, probe, report, tables
 from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
+from focus.protocols import load_protocol
 
 TABLE1_STEM = Path("tables") / "table1_sparse_found"
 TABLE2_STEM = Path("tables") / "table2_exploration"
@@ -21,6 +24,12 @@ DENSE_TASK_NAMES = {"rs_lift": "Lift Cube", "rs_stack": "Stack Cube", "ms_faucet
 
 
 def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
+    """For every protocol of the scope, `_aggregate` of its results into `out/<protocol>/`."""
+    for protocol in scope.protocols:
+        _aggregate(results / protocol, scope, out / protocol, protocol)
+
+
+def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
     """Tidy data under `out/data/` and Tables 1 and 2 under `out/tables/`."""
     data = out / "data"
     data.mkdir(parents=True, exist_ok=True)
@@ -75,7 +84,7 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
         tables.table1_layout(t1, scope),
         out / TABLE1_STEM,
         out / TABLE1_TIDY,
-        f"{CAPTIONS['table1']} Budget {scope.budget}.",
+        f"{CAPTIONS['table1']} Budget {scope.budget}, protocol {protocol}.",
         notes,
     )
     t2 = tables.table2(metrics, scope)
@@ -84,7 +93,7 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
         tables.table2_layout(t2, scope),
         out / TABLE2_STEM,
         out / TABLE2_TIDY,
-        f"{CAPTIONS['table2']} Budget {scope.budget}.",
+        f"{CAPTIONS['table2']} Budget {scope.budget}, protocol {protocol}.",
         notes,
     )
 
@@ -94,6 +103,14 @@ def _read(path: Path) -> pd.DataFrame:
 
 
 def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
+    """Every protocol's figures, under `out/<protocol>/figures/`."""
+    made: list[Path] = []
+    for protocol in scope.protocols:
+        made += _figures(results / protocol, scope, out / protocol, protocol)
+    return made
+
+
+def _figures(results: Path, scope: Scope, out: Path, protocol: str) -> list[Path]:
     data, folder = out / "data", out / "figures"
     made: list[Path] = []
     dense = _read(data / "curves_dense.csv")
@@ -104,7 +121,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         panels,
         [f"{DENSE_TASK_NAMES.get(e, e)} ({e})" for (e,) in panels],
         "evaluation return",
-        f"Dense tasks: FOCUS vs Dreamer ({scope.budget})",
+        f"Dense tasks: FOCUS vs Dreamer ({scope.budget}, {protocol})",
         folder / "dense_tasks",
     )
     adapt = _read(data / "curves_adapt.csv")
@@ -115,7 +132,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         adapt_panels,
         [f"{e} {t}" for e, t in adapt_panels],
         "evaluation return (sparse)",
-        f"Adaptation ({scope.budget})",
+        f"Adaptation ({scope.budget}, {protocol})",
         folder / "adaptation",
     )
     exploration = _read(data / "curves_exploration.csv")
@@ -126,7 +143,7 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
         explore_panels,
         [f"{e}: {m}" for e, m in explore_panels],
         "per episode",
-        f"Exploration metrics over time ({scope.budget})",
+        f"Exploration metrics over time ({scope.budget}, {protocol})",
         folder / "exploration_over_time",
     )
     for env in scope.recon_envs:
@@ -146,23 +163,27 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
     return made
 
 
-def run_report(results: Path, scope: Scope, out: Path) -> Path:
-    text = report.render(
-        report.Inputs(
-            scope=scope,
-            runs=_read(out / "data" / "runs.csv"),
-            table1=pd.read_csv(out / TABLE1_TIDY),
-            table2=pd.read_csv(out / TABLE2_TIDY),
-            recon=_read(out / "data" / "recon_errors.csv"),
-            probe=probe.markdown(
-                _read(out / PROBE_STEM.with_suffix(".csv")),
-                _read(out / "data" / "probe_runs.csv"),
-            ),
-            offline=(out / OFFLINE_STEM.with_suffix(".md")).read_text().splitlines(),
-            figures=sorted((out / "figures").glob("*.png")),
+def _report_inputs(scope: Scope, out: Path, protocol: str) -> report.Inputs:
+    """What REPORT.md's section of `protocol` reads, from `out/<protocol>/`."""
+    own = out / protocol
+    return report.Inputs(
+        protocol=load_protocol(protocol),
+        runs=_read(own / "data" / "runs.csv"),
+        table1=pd.read_csv(own / TABLE1_TIDY),
+        table2=pd.read_csv(own / TABLE2_TIDY),
+        recon=_read(own / "data" / "recon_errors.csv"),
+        probe=probe.markdown(
+            _read(own / PROBE_STEM.with_suffix(".csv")),
+            _read(own / "data" / "probe_runs.csv"),
         ),
-        out,
+        offline=(own / OFFLINE_STEM.with_suffix(".md")).read_text().splitlines(),
+        figures=sorted((own / "figures").glob("*.png")),
     )
+
+
+def run_report(results: Path, scope: Scope, out: Path) -> Path:
+    sections = [_report_inputs(scope, out, protocol) for protocol in scope.protocols]
+    text = report.render(scope, sections, out)
     path = out / "REPORT.md"
     path.write_text(text)
     return path

@@ -286,8 +286,12 @@ class Run:
             t: int(sum(float(r[f"sparse_found_{t}"]) > 0 for r in episodes))
             for t in session.envs.tasks
         }
+        defs, areas = self.env_cfg.metrics, self.env_cfg.areas
         return {
             **self._identity(),
+            # The definitions of episodes.csv's plain metric columns (the tables').
+            "metrics": f"contact {defs.contact}, placements {defs.placements}, "
+            f"angle {defs.angle}, left {areas.left_side}",
             "frames": counters.frames,
             "episodes": counters.episodes,
             "updates": counters.updates,

@@ -5,18 +5,17 @@ rule adapt:
         explored=run_dir("explore", "{env}", "{agent}", "seed{seed}", "summary.json"),
         configs=agent_configs,
         run_config=RUN_CONFIG,
+        protocol=PROTOCOL_FILE,
         code=TRAIN_CODE,
     output:
         run_dir("adapt", "{env}", "{task}", "{agent}", "seed{seed}", "summary.json"),
     params:
-        run_dir=lambda wildcards: run_dir(
-            "adapt", wildcards.env, wildcards.task, wildcards.agent, f"seed{wildcards.seed}"
-        ),
+        run_dir=lambda wildcards, output: os.path.dirname(output[0]),
         source=lambda wildcards, input: input.explored.rsplit("/", 1)[0],
         budget=BUDGET,
         torch_threads=TORCH_THREADS,
     log:
-        f"{RESULTS}/logs/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
+        f"{RESULTS}/logs/{{protocol}}/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
     threads: train_threads
     resources:
         gpu=TRAIN["gpus"],
@@ -25,4 +24,5 @@ rule adapt:
     shell:
         "OMP_NUM_THREADS={params.torch_threads} focus adapt --env {wildcards.env} --agent {wildcards.agent} "
         "--seed {wildcards.seed} --task {wildcards.task} --budget {params.budget} "
-        "--from {params.source} --run-dir {params.run_dir} > {log} 2>&1"
+        "--protocol {wildcards.protocol} --from {params.source} --run-dir {params.run_dir} "
+        "> {log} 2>&1"

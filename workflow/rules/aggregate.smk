@@ -1,6 +1,6 @@
 rule aggregate:
     """Run directories -> tidy data (data/) and Tables 1 and 2 in the paper's layout (Markdown,
-    LaTeX), the probe's and the offline world models' tables."""
+    LaTeX), the probe's and the offline world models' tables: one set per protocol."""
     input:
         scope=rules.scope.output[0],
         runs=explore_targets() + adapt_targets() + dense_targets(),
@@ -9,8 +9,8 @@ rule aggregate:
         offline=offline_targets(),
         code=ANALYSIS_CODE,
     output:
-        data=multiext(
-            f"{REPORTS}/data/",
+        data=protocol_files(
+            "data/",
             "runs.csv",
             "sparse_found.csv",
             "exploration_metrics.csv",
@@ -24,21 +24,21 @@ rule aggregate:
             "table1_sparse_found.csv",
             "table2_exploration.csv",
         ),
-        probe=multiext(f"{REPORTS}/tables/probe", ".csv", ".md"),
-        offline=multiext(f"{REPORTS}/tables/offline", ".csv", ".md"),
+        probe=protocol_files("tables/probe", ".csv", ".md"),
+        offline=protocol_files("tables/offline", ".csv", ".md"),
         table1=report(
-            multiext(f"{REPORTS}/tables/table1_sparse_found", ".md", ".tex"),
+            protocol_files("tables/table1_sparse_found", ".md", ".tex"),
             caption="../report/table1.rst",
             category="Tables",
         ),
         table2=report(
-            multiext(f"{REPORTS}/tables/table2_exploration", ".md", ".tex"),
+            protocol_files("tables/table2_exploration", ".md", ".tex"),
             caption="../report/table2.rst",
             category="Tables",
         ),
     params:
         results=lambda wildcards, input: os.path.dirname(input.scope),
-        reports=lambda wildcards, output: os.path.dirname(os.path.dirname(output[0])),
+        reports=REPORTS,
     log:
         f"{RESULTS}/logs/aggregate.log",
     shell:

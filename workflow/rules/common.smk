@@ -12,6 +12,7 @@ sys.path.insert(0, workflow.basedir)
 from focus.agents.config import AGENT_NAMES, CONTROL, agent_config_files
 from focus.probe.config import PROBE_MODELS
 from focus.runner.config import load_run_config
+from focus.protocols import protocols
 from focus.provenance import training_code  # standard library only
 
 RESULTS = config["results"]
@@ -27,6 +28,9 @@ ENV_TASKS = {
 }
 SEEDS = config["seeds"]
 CONTROL_NAMES = (CONTROL,)
+# The readings of the paper to run side by side (config/protocols/<protocol>.yaml); every
+# result lives under results/<protocol>/, every table and figure under reports/<protocol>/.
+PROTOCOLS = config["protocols"]
 
 
 def check_names(key, names, valid):
@@ -40,6 +44,7 @@ def check_names(key, names, valid):
 check_names("agents", config["agents"], AGENT_NAMES)
 check_names("dense.agents", config["dense"]["agents"], AGENT_NAMES)
 check_names("controls", config["controls"], CONTROL_NAMES)
+check_names("protocols", PROTOCOLS, protocols())
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
 # What a training job (explore, dense, adapt) keeps busy, from the budget's envs (a control
@@ -121,13 +126,18 @@ def agent_configs(wildcards):
     return [f"config/agents/{name}" for name in agent_config_files(wildcards.agent, AGENT_PRESET)]
 
 
-def run_dir(stage, *parts):
-    return "/".join([RESULTS, stage, *parts])
+# What a stage of one protocol reads of that protocol's overlays.
+PROTOCOL_FILE = "config/protocols/{protocol}.yaml"
+
+
+def run_dir(stage, *parts, protocol="{protocol}"):
+    return "/".join([RESULTS, protocol, stage, *parts])
 
 
 def adapt_targets():
     return [
-        run_dir("adapt", env, task, agent, f"seed{seed}", "summary.json")
+        run_dir("adapt", env, task, agent, f"seed{seed}", "summary.json", protocol=protocol)
+        for protocol in PROTOCOLS
         for env in config["envs"]
         for task in ENV_TASKS[env]
         for agent in config["agents"]
@@ -138,6 +148,7 @@ def adapt_targets():
 def explore_targets():
     return expand(
         run_dir("explore", "{env}", "{agent}", "seed{seed}", "summary.json"),
+        protocol=PROTOCOLS,
         env=config["envs"],
         agent=config["agents"] + config["controls"],
         seed=SEEDS,
@@ -147,6 +158,7 @@ def explore_targets():
 def dense_targets():
     return expand(
         run_dir("dense", "{env}", "{agent}", "seed{seed}", "summary.json"),
+        protocol=PROTOCOLS,
         env=config["dense"]["envs"],
         agent=config["dense"]["agents"],
         seed=SEEDS,
@@ -154,20 +166,33 @@ def dense_targets():
 
 
 def probe_targets():
-    return expand(f"{RESULTS}/probe/{{env}}/probe.json", env=config["probe"]["envs"])
+    return expand(
+        f"{RESULTS}/{{protocol}}/probe/{{env}}/probe.json",
+        protocol=PROTOCOLS,
+        env=config["probe"]["envs"],
+    )
+
+
+def offline_run(protocol="{protocol}"):
+    return f"{RESULTS}/{protocol}/offline/{OFFLINE['source']}/summary.json"
 
 
 def offline_targets():
     if not OFFLINE:
         return []
-    return [f"{RESULTS}/offline/{OFFLINE['source']}/summary.json"]
+    return [offline_run(protocol) for protocol in PROTOCOLS]
 
 
 def recon_targets():
-    return expand(f"{RESULTS}/recon/{{env}}/recon_error.csv", env=config["recon"]["envs"])
+    return expand(
+        f"{RESULTS}/{{protocol}}/recon/{{env}}/recon_error.csv",
+        protocol=PROTOCOLS,
+        env=config["recon"]["envs"],
+    )
 
 
 wildcard_constraints:
+    protocol="|".join(protocols()),
     env="|".join(ENV_TASKS),
     agent="|".join(AGENT_NAMES),
     seed=r"\d+",
@@ -178,5 +203,19 @@ wildcard_constraints:
 OFFLINE_FIGURES = ["offline_curves", "offline_recon"] if OFFLINE else []
 
 
+def protocol_files(stem, *extensions):
+    """reports/<protocol>/<stem><extension> of every protocol run."""
+    return [
+        f"{REPORTS}/{protocol}/{stem}{extension}"
+        for protocol in PROTOCOLS
+        for extension in extensions
+    ]
+
+
 def figure_files(stems):
-    return expand(f"{REPORTS}/figures/{{stem}}.{{ext}}", stem=stems, ext=["png", "pdf"])
+    return expand(
+        f"{REPORTS}/{{protocol}}/figures/{{stem}}.{{ext}}",
+        protocol=PROTOCOLS,
+        stem=stems,
+        ext=["png", "pdf"],
+    )

@@ -11,6 +11,7 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             agent="|".join(runners),
         input:
             RUN_CONFIG,
+            PROTOCOL_FILE,
             "config/envs.yaml",
             agent_configs,
             TRAIN_CODE,
@@ -22,7 +23,7 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             budget=BUDGET,
             torch_threads=TORCH_THREADS,
         log:
-            f"{RESULTS}/logs/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
+            f"{RESULTS}/logs/{{protocol}}/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
         threads: train_threads
         resources:
             gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],
@@ -33,4 +34,4 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
         shell:
             "OMP_NUM_THREADS={params.torch_threads} focus {params.stage} --env {wildcards.env} "
             "--agent {wildcards.agent} --seed {wildcards.seed} --budget {params.budget} "
-            "--run-dir {params.run_dir} > {log} 2>&1"
+            "--protocol {wildcards.protocol} --run-dir {params.run_dir} > {log} 2>&1"

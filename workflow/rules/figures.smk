@@ -4,9 +4,14 @@ rule figures:
     input:
         scope=rules.scope.output[0],
         data=rules.aggregate.output.data,
-        recon=expand(f"{RESULTS}/recon/{{env}}/recon.png", env=config["recon"]["envs"]),
+        recon=expand(
+            f"{RESULTS}/{{protocol}}/recon/{{env}}/recon.png",
+            protocol=PROTOCOLS,
+            env=config["recon"]["envs"],
+        ),
         probe=expand(
-            f"{RESULTS}/probe/{{env}}/{{name}}.png",
+            f"{RESULTS}/{{protocol}}/probe/{{env}}/{{name}}.png",
+            protocol=PROTOCOLS,
             env=config["probe"]["envs"],
             name=["curves", "grid"],
         ),
@@ -44,7 +49,7 @@ rule figures:
         ),
     params:
         results=lambda wildcards, input: os.path.dirname(input.scope),
-        reports=lambda wildcards, output: os.path.dirname(os.path.dirname(output[0])),
+        reports=REPORTS,
     log:
         f"{RESULTS}/logs/figures.log",
     shell:

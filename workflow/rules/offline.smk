@@ -58,15 +58,16 @@ if OFFLINE:
             recording=rules.segment.input.recording,
             masks=rules.segment.output[0],
             run_config=RUN_CONFIG,
+            protocol=PROTOCOL_FILE,
             agents=OFFLINE_AGENT_CONFIGS,
             code=OFFLINE_CODE,
         output:
-            offline_targets()[0],
+            offline_run(),
         params:
             budget=BUDGET,
             source=OFFLINE["source"],
         log:
-            f"{RESULTS}/logs/offline/offline_{OFFLINE['source']}.log",
+            f"{RESULTS}/logs/{{protocol}}/offline/offline_{OFFLINE['source']}.log",
         threads: ONE_PROCESS
         resources:
             gpu=TRAIN["gpus"],
@@ -74,5 +75,5 @@ if OFFLINE:
             runtime=TRAIN["runtime"],
         shell:
             "OMP_NUM_THREADS={threads} focus offline --dataset $(dirname {input.recording}) "
-            "--source {params.source} --budget {params.budget} --out $(dirname {output}) "
-            "> {log} 2>&1"
+            "--source {params.source} --budget {params.budget} --protocol {wildcards.protocol} "
+            "--out $(dirname {output}) > {log} 2>&1"

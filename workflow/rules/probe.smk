@@ -3,22 +3,24 @@ rule probe_data:
     train and held-out splits), recorded once and reused by the probe and the recon rule."""
     input:
         RUN_CONFIG,
+        PROTOCOL_FILE,
         "config/envs.yaml",
         ENV_CODE,
         PROBE_DATA_CODE,
     output:
-        f"{RESULTS}/probe/{{env}}/data/dataset.json",
+        f"{RESULTS}/{{protocol}}/probe/{{env}}/data/dataset.json",
     params:
         budget=BUDGET,
     log:
-        f"{RESULTS}/logs/probe/{{env}}_data.log",
+        f"{RESULTS}/logs/{{protocol}}/probe/{{env}}_data.log",
     threads: LIGHT["threads"]
     resources:
         mem_mb=LIGHT["mem_mb"],
         runtime=LIGHT["runtime"],
     shell:
         "OMP_NUM_THREADS={threads} focus probe-data --env {wildcards.env} "
-        "--budget {params.budget} --out $(dirname {output}) > {log} 2>&1"
+        "--budget {params.budget} --protocol {wildcards.protocol} --out $(dirname {output}) "
+        "> {log} 2>&1"
 
 
 rule probe:
@@ -27,17 +29,18 @@ rule probe:
     input:
         data=rules.probe_data.output[0],
         run_config=RUN_CONFIG,
+        protocol=PROTOCOL_FILE,
         agents=PROBE_AGENT_CONFIGS,
         code=TRAIN_CODE + PROBE_CODE,
     output:
-        summary=f"{RESULTS}/probe/{{env}}/probe.json",
-        metrics=f"{RESULTS}/probe/{{env}}/metrics.csv",
-        curves=f"{RESULTS}/probe/{{env}}/curves.png",
-        grid=f"{RESULTS}/probe/{{env}}/grid.png",
+        summary=f"{RESULTS}/{{protocol}}/probe/{{env}}/probe.json",
+        metrics=f"{RESULTS}/{{protocol}}/probe/{{env}}/metrics.csv",
+        curves=f"{RESULTS}/{{protocol}}/probe/{{env}}/curves.png",
+        grid=f"{RESULTS}/{{protocol}}/probe/{{env}}/grid.png",
     params:
         budget=BUDGET,
     log:
-        f"{RESULTS}/logs/probe/{{env}}.log",
+        f"{RESULTS}/logs/{{protocol}}/probe/{{env}}.log",
     threads: ONE_PROCESS
     resources:
         gpu=TRAIN["gpus"],
@@ -45,4 +48,5 @@ rule probe:
         runtime=TRAIN["runtime"],
     shell:
         "OMP_NUM_THREADS={threads} focus probe --env {wildcards.env} --budget {params.budget} "
-        "--data $(dirname {input.data}) --out $(dirname {output.summary}) > {log} 2>&1"
+        "--protocol {wildcards.protocol} --data $(dirname {input.data}) "
+        "--out $(dirname {output.summary}) > {log} 2>&1"

@@ -7,13 +7,13 @@ rule recon:
         data=rules.probe_data.output[0],
         code=TRAIN_CODE + PROBE_CODE,
     output:
-        errors=f"{RESULTS}/recon/{{env}}/recon_error.csv",
-        image=f"{RESULTS}/recon/{{env}}/recon.png",
+        errors=f"{RESULTS}/{{protocol}}/recon/{{env}}/recon_error.csv",
+        image=f"{RESULTS}/{{protocol}}/recon/{{env}}/recon.png",
     params:
         focus_run=lambda wildcards, input: input.focus.rsplit("/", 1)[0],
         dreamer_run=lambda wildcards, input: input.dreamer.rsplit("/", 1)[0],
     log:
-        f"{RESULTS}/logs/recon/{{env}}.log",
+        f"{RESULTS}/logs/{{protocol}}/recon/{{env}}.log",
     threads: LIGHT["threads"]
     resources:
         mem_mb=LIGHT["mem_mb"],

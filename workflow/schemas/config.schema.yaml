@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline config (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [budget, scale, envs, agents, controls, seeds, dense, probe, offline, recon, env_notes, results, container, reports, resources]
+required: [budget, protocols, scale, envs, agents, controls, seeds, dense, probe, offline, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   # Names are checked by workflow/rules/common.smk against the package's own list
@@ -29,6 +29,12 @@ definitions:
       threads: {type: integer, minimum: 1}
 properties:
   budget: {type: string, enum: [quick, paper, ci], description: config/budgets/<budget>.yaml}
+  protocols:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, description: "a protocol of config/protocols/ (checked in common.smk)"}
+    description: the readings of the paper to run side by side (text, code)
   scale: {type: string, minLength: 1}
   envs: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/env"}}
   agents: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
