@@ -1,8 +1,8 @@
 """The training runtime on the real rs_lift env: run directories, adaptation, resume."""
 
 import csv
-import math
 import json
+import math
 import os
 import shutil
 import signal
