@@ -12,11 +12,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 from helpers import pipeline_config
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.analysis import published
 from focus.analysis.captions import CAPTIONS
+from focus.protocols import load_protocol
 from focus.runner.config import load_run_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,7 +68,7 @@ def test_paper_config_plans_every_job(tmp_path):
 
     # The control's jobs simulate only: no GPU, unlike the agents'.
     def job(agent: str) -> str:
-        output = tmp_path / "r" / "explore" / "rs_lift" / agent / "seed0" / "summary.json"
+        output = tmp_path / "r" / "text" / "explore" / "rs_lift" / agent / "seed0" / "summary.json"
         return next(j for j in plan.split("\n\n") if f"output: {output}" in j)
 
     assert " gpu=0," in job(CONTROL) and " gpu=1," in job("apt")
@@ -80,14 +82,15 @@ def test_control_adds_one_explore_job_per_env_and_seed(pipeline, tmp_path):
     without = _job_counts(_snakemake("-n", *where, "controls=[]").stdout)
     config = pipeline_config(pipeline)
     assert config["controls"] == [CONTROL]
-    added = len(config["envs"]) * len(config["seeds"])
+    protocols = len(config["protocols"])
+    added = len(config["envs"]) * len(config["seeds"]) * protocols
     assert with_control["explore"] == without["explore"] + added
     assert with_control["total"] == without["total"] + added
     for rule in ("adapt", "dense", "recon"):
         assert with_control[rule] == without[rule]
-    offline = 0 if config["offline"] is None else 1  # a recorded dataset: segment, train
-    for rule in ("segment", "offline"):
-        assert with_control.get(rule, 0) == offline, rule
+    offline = config["offline"] is not None  # a recorded dataset: segmented once, trained on
+    assert with_control.get("segment", 0) == int(offline)  # by each protocol's world models
+    assert with_control.get("offline", 0) == offline * protocols
 
 
 @pytest.mark.parametrize(
@@ -126,11 +129,14 @@ def test_schema_violation_names_the_key(tmp_path):
     assert result.returncode != 0 and "seeds" in result.stdout + result.stderr
 
 
-def _assert_our_cells(config: dict, reports: Path) -> None:
-    """Every planned run finished at its budget, and every cell of ours in Tables 1 and 2
-    (planned env x explorer) has status ok over all seeds; the probe and recon have rows."""
-    budget = load_run_config(config["budget"])
+def _assert_our_cells(config: dict, reports: Path, protocol: str) -> None:
+    """Every planned run of `protocol` finished at its budget, and every cell of ours in its
+    Tables 1 and 2 (planned env x explorer) has status ok over all seeds; its probe and
+    recon have rows."""
+    budget = load_run_config(config["budget"], protocol=load_protocol(protocol))
+    reports = reports / protocol
     runs = pd.read_csv(reports / "data" / "runs.csv", keep_default_na=False)
+    assert (runs.protocol == protocol).all()
     explorers = config["agents"] + config["controls"]
 
     def runs_of(stage: str, envs: list[str], agents: list[str]) -> set[tuple]:
@@ -169,25 +175,39 @@ def test_ci_pipeline_end_to_end(tmp_path):
         f"reports={reports}",
     ]
     _snakemake(*where)
-    for stem in ("table1_sparse_found", "table2_exploration"):
-        for ext in ("md", "tex"):
-            assert (reports / "tables" / f"{stem}.{ext}").stat().st_size > 0
-    figures = ["dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"]
-    for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
-        for ext in ("png", "pdf"):
-            assert (reports / "figures" / f"{name}.{ext}").stat().st_size > 1000
-    _assert_our_cells(pipeline_config("ci.yaml"), reports)
+    config = pipeline_config("ci.yaml")
+    assert config["protocols"] == ["text", "code"]
     report = (reports / "REPORT.md").read_text()
-    assert "## World-model probe" in report and "| rs_lift | cube |" in report
-    assert "- rs_lift: preset `small`, 6 updates" in report
     assert "CI SCALE" in report
-    for agent in published.ROWS:  # ours, then the paper's value (— for the control)
-        label = re.escape(published.AGENT_LABELS[agent])
-        assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", report), agent
-    assert "| Red cube | FOCUS | " in report.split("## Against the random control")[1]
     assert report.count("did not run:") == 4  # rs_stack and the ManiSkill envs, a line each
-    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", report)
-    assert len(images) == 6 and all((reports / image).exists() for image in images)
+    sections = dict(zip(("text", "code"), report.split("## Protocol `")[1:], strict=True))
+    for protocol, section in sections.items():
+        assert section.startswith(f"{protocol}`: {load_protocol(protocol).summary}")
+        own = reports / protocol
+        for stem in ("table1_sparse_found", "table2_exploration"):
+            for ext in ("md", "tex"):
+                assert (own / "tables" / f"{stem}.{ext}").stat().st_size > 0
+        figures = ["dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"]
+        for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
+            for ext in ("png", "pdf"):
+                assert (own / "figures" / f"{name}.{ext}").stat().st_size > 1000
+        _assert_our_cells(config, reports, protocol)
+        assert f"### World-model probe ({protocol})" in section
+        assert "| rs_lift | cube |" in section and "- rs_lift: preset `small`, 6 updates" in section
+        for agent in published.ROWS:  # ours, then the paper's value (— for the control)
+            label = re.escape(published.AGENT_LABELS[agent])
+            assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", section), agent
+        assert "| Red cube | FOCUS | " in section.split("### Against the random control")[1]
+        images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", section)
+        assert len(images) == 6 and all((reports / image).exists() for image in images)
+        assert all(image.startswith(f"{protocol}/figures/") for image in images)
+    # The code protocol's runs saw object positions and RGB only; the text protocol's not.
+    for protocol, positions in (("text", False), ("code", True)):
+        run = results / protocol / "explore" / "rs_lift" / "focus" / "seed0"
+        agent_config = yaml.safe_load((run / "config.yaml").read_text())["agent_config"]
+        assert agent_config["object_pos"]["encoder"] is positions
+        assert agent_config["depth"] is not positions
+        assert ("object_pos_loss" in (run / "train.csv").read_text()) is positions
     # Snakemake's HTML report: every figure and table, captioned as REPORT.md captions them.
     html = tmp_path / "report.html"
     _snakemake("--report", str(html), *where)
@@ -205,14 +225,24 @@ def test_ci_pipeline_end_to_end(tmp_path):
     finally:
         agent_file.write_text(original)
     assert counts == {
-        "explore": 1,
-        "adapt": 1,
+        "explore": 2,  # one per protocol
+        "adapt": 2,
         "aggregate": 1,
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 6,
+        "total": 8,
     }
+    # Changing the code protocol reruns its jobs only: the text protocol's run directories
+    # are its own, and none of them is planned.
+    protocol_file = ROOT / "config" / "protocols" / "code.yaml"
+    original = protocol_file.read_text()
+    try:
+        protocol_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
+        plan = _snakemake("-n", *where).stdout
+    finally:
+        protocol_file.write_text(original)
+    assert "protocol=code" in plan and "protocol=text" not in plan
 
 
 @pytest.mark.slow

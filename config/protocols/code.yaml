@@ -19,6 +19,8 @@ agents:
 
     symlog_vectors: true               # A3
     object_pos: {encoder: true}        # A1: positions beside the proprio, every agent
+    # B3: the vectors' squared error summed without the 0.5 (ours: 0.5 x, so scale 2)
+    loss: {proprio: 2.0, object_pos: 2.0}
     ac:                                # G1: 2 sigmoid(softplus(x) / 2) + 0.1, in [1.1, 2.1)
       std_form: softplus_sigmoid
       min_std: 0.1
@@ -55,6 +57,7 @@ envs:
     # J1: agentview moved by (+0.2, 0, +0.4) m: at (0.7, 0, 1.75), 45 deg down, fovy 45
     camera: {lookat: [-0.19, 0.0, 0.86], distance: 1.2587, azimuth: 180.0, elevation: -45.0}
     cube_half_size: 0.025              # J3: 5 cm cubes
+    orientation_gain: 0.0              # J6: zero orientation deltas, drift not held
   maniskill:
     areas: {left_side: negative_y}     # M1
     camera_pose: {eye: [0.3, 0.0, 0.6], target: [-0.1, 0.0, 0.1]}  # J2: ManiSkill2's camera

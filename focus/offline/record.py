@@ -2,8 +2,9 @@
 episodes (the probe's scripts, `focus.probe.dataset`) written in robomimic's HDF5 layout
 with RGB, depth, proprio and actions, and no segmentation. Beside it: `prompts.json` (on
 each episode's first frame, a click deep inside each object and its bounding box, as a
-person labelling the frame would give), `recording.yaml`, and `truth/`, the simulator's
-segmentation, which only scores the mask sources. The episodes are then segmented,
+person labelling the frame would give), `recording.yaml` (with the camera's pinhole model),
+and `truth/`, the simulator's segmentation and object positions, which only score the mask
+sources and the positions computed from masks. The episodes are then segmented,
 imported and trained on exactly like recorded robot data.
 """
 
@@ -33,6 +34,7 @@ from focus.recordings.episodes import DESCRIPTION
 CAMERA = "agentview"
 PROPRIO_KEY = "robot0_proprio-state"  # robosuite's name for the concatenated proprio
 EPISODES_FILE = "episodes.hdf5"
+TRUTH_POSITIONS = "positions.npz"  # in truth/: the simulator's object positions, per demo
 _COMPRESSION = {"compression": "gzip", "compression_opts": 4}
 
 
@@ -87,6 +89,7 @@ def record_robot_dataset(
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / f"{EPISODES_FILE}.tmp"
     prompts, demos = {}, {split: [] for split in SPLITS}
+    positions: dict[str, np.ndarray] = {}  # the simulator's, per demo: (T, N, 3)
     counts = {"train": record.train_episodes, "heldout": record.heldout_episodes}
     try:
         with h5py.File(tmp, "w") as f:
@@ -98,6 +101,7 @@ def record_robot_dataset(
                     _write_demo(data, name, steps, plan)
                     truth = np.stack([s["segmentation"] for s in steps[:-1]])
                     save_labels(out / TRUTH_DIR / f"{name}.npz", truth)
+                    positions[name] = np.stack([s["object_pos"] for s in steps[:-1]])
                     prompts[name] = {"frame": 0, "objects": object_prompts(truth[0], names)}
                     demos[split].append(name)
             data.attrs["total"] = record.episode_steps * sum(counts.values())
@@ -112,6 +116,7 @@ def record_robot_dataset(
     finally:
         env.close()
     os.replace(tmp, out / EPISODES_FILE)
+    np.savez(out / TRUTH_DIR / TRUTH_POSITIONS, **positions)
     atomic_write(out / PROMPTS, json.dumps(prompts))
     description = {
         "name": f"{env_name}_recorded",

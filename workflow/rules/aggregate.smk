@@ -38,7 +38,7 @@ rule aggregate:
         ),
     params:
         results=lambda wildcards, input: os.path.dirname(input.scope),
-        reports=REPORTS,
+        reports=lambda wildcards, output: Path(output[0]).parents[2],  # reports/<protocol>/x/
     log:
         f"{RESULTS}/logs/aggregate.log",
     shell:

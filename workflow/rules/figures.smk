@@ -49,7 +49,7 @@ rule figures:
         ),
     params:
         results=lambda wildcards, input: os.path.dirname(input.scope),
-        reports=REPORTS,
+        reports=lambda wildcards, output: Path(output[0]).parents[2],  # reports/<protocol>/x/
     log:
         f"{RESULTS}/logs/figures.log",
     shell:
