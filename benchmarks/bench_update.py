@@ -6,9 +6,12 @@ It also counts, for one update, the floating-point operations of its matrix prod
 convolutions (torch's FlopCounterMode) and the number of dispatched tensor operations, which
 is about the number of GPU kernel launches. Together they bound an update's time on any
 device: FLOPs / throughput when compute-bound, ops x launch latency when latency-bound.
-Also times the chunked particle-based entropy at M = 16,384 points of 2,304 dims.
+Also times the chunked particle-based entropy at M = 16,384 points of 2,304 dims. With
+several `--protocols`, each agent is timed under each protocol in turn (config/protocols/),
+and the last protocol's time over the first's is printed per agent and preset.
 
     python benchmarks/bench_update.py [--presets paper small] [--repeats 3] [--objects 2]
+        [--protocols text code] [--agents focus dreamer]
         [--compile]   (also each agent with `compile: true`, after a warm-up that compiles)
 """
 
@@ -29,6 +32,7 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from focus.agents import load_agent_config, make_agent
 from focus.agents.entropy import pbe_reward
+from focus.protocols import load_protocol
 
 AGENTS = ("focus", "dreamer", "p2e", "apt")
 
@@ -40,6 +44,7 @@ def spaces(objects: int) -> tuple[gym.spaces.Dict, gym.spaces.Box]:
             "depth": gym.spaces.Box(0.0, np.inf, (64, 64, 1), np.float32),
             "segmentation": gym.spaces.Box(0, objects, (64, 64), np.uint8),
             "proprio": gym.spaces.Box(-np.inf, np.inf, (25,), np.float32),
+            "object_pos": gym.spaces.Box(-np.inf, np.inf, (objects, 3), np.float32),
         }
     )
     return obs, gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
@@ -54,6 +59,7 @@ def random_batch(batch: int, length: int, objects: int) -> dict[str, np.ndarray]
         "depth": rng.uniform(0.3, 3.0, (batch, length, 64, 64, 1)).astype(np.float32),
         "segmentation": rng.integers(0, objects + 1, (batch, length, 64, 64), dtype=np.uint8),
         "proprio": rng.normal(size=(batch, length, 25)).astype(np.float32),
+        "object_pos": rng.uniform(-0.3, 0.3, (batch, length, objects, 3)).astype(np.float32),
         "action": rng.uniform(-1, 1, (batch, length, 4)).astype(np.float32),
         "reward": rng.normal(size=(batch, length)).astype(np.float32),
         "is_first": first,
@@ -127,14 +133,20 @@ class OpCounter(TorchDispatchMode):
 
 
 def measure(
-    name: str, preset: str, objects: int, repeats: int, compile_: bool = False
+    name: str,
+    preset: str,
+    objects: int,
+    repeats: int,
+    compile_: bool = False,
+    protocol: str = "text",
 ) -> tuple[float, float, float, float, int]:
     """ms per update, ms per world-model step, peak MB, GFLOP and ops per update."""
-    cfg = load_agent_config(name, preset, {"compile": compile_})
+    cfg = load_agent_config(name, preset, {"compile": compile_}, load_protocol(protocol))
     obs, act = spaces(objects)
     agent = make_agent(name, obs, act, cfg)
     device = agent.device
-    data = random_batch(cfg.batch_size, cfg.batch_length, objects)
+    batch = random_batch(cfg.batch_size, cfg.batch_length, objects)
+    data = {k: batch[k] for k in agent.batch_keys}
     with PeakMemory(device) as memory:
         agent.update(data)  # warm-up
         sync(device)
@@ -163,6 +175,7 @@ def main() -> None:
     parser.add_argument("--agents", nargs="+", default=list(AGENTS))
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--objects", type=int, default=2)
+    parser.add_argument("--protocols", nargs="+", default=["text"])
     parser.add_argument(
         "--compile", action="store_true", help="also time each agent with compile: true"
     )
@@ -181,19 +194,28 @@ def main() -> None:
         f"peak memory +{memory.peak - memory.start:.0f} MB"
     )
     print(
-        f"{'agent':<8} {'preset':<6} {'update ms':>10} {'wm step ms':>11} {'peak MB':>9} "
-        f"{'GFLOP':>8} {'ops':>7}"
+        f"{'agent':<8} {'preset':<6} {'protocol':<8} {'update ms':>10} {'wm step ms':>11} "
+        f"{'peak MB':>9} {'GFLOP':>8} {'ops':>7}"
     )
+    first, last = args.protocols[0], args.protocols[-1]
     for preset in args.presets:
         full, gflop = {}, {}
         for name in args.agents:
-            full[name], model, peak, gflop[name], ops = measure(
-                name, preset, args.objects, args.repeats
-            )
-            print(
-                f"{name:<8} {preset:<6} {full[name]:>10.1f} {model:>11.1f} {peak:>9.0f} "
-                f"{gflop[name]:>8.1f} {ops:>7}"
-            )
+            times = {}
+            for protocol in args.protocols:
+                times[protocol], model, peak, flop, ops = measure(
+                    name, preset, args.objects, args.repeats, protocol=protocol
+                )
+                print(
+                    f"{name:<8} {preset:<6} {protocol:<8} {times[protocol]:>10.1f} "
+                    f"{model:>11.1f} {peak:>9.0f} {flop:>8.1f} {ops:>7}"
+                )
+                if protocol == first:
+                    gflop[name] = flop
+            full[name] = times[first]
+            if len(times) > 1:
+                ratio = times[last] / times[first]
+                print(f"{name} ({preset}): update time {last} / {first} {ratio:.2f}")
             if args.compile:
                 compiled, model, peak, _, _ = measure(
                     name, preset, args.objects, args.repeats, compile_=True

@@ -7,6 +7,10 @@ protocols: [text, code]        # both readings, side by side
 scale: >-
   CI SCALE: a few hundred frames per run; a test of the pipeline, not a result.
 envs: [rs_lift]
+# FOCUS and Dreamer (with the control) under both protocols keep the suite within its time;
+# P2E and APT run end to end in tests/test_runtime.py and tests/test_protocols.py.
+agents: [focus, dreamer]
+adapt: {envs: [rs_lift]}
 dense: {envs: [rs_lift]}
 probe: {envs: [rs_lift]}
 recon: {envs: [rs_lift]}

@@ -14,6 +14,8 @@ envs: [rs_lift, rs_stack]
 agents: [focus, dreamer, p2e, apt]
 controls: [random]            # explore only: uniform random actions (focus/agents/control.py)
 seeds: [0]
+adapt:                        # every sparse task of each env, every agent
+  envs: [rs_lift, rs_stack]
 dense:
   envs: [rs_lift, rs_stack]
   agents: [focus, dreamer]

@@ -7,6 +7,7 @@ scale: >-
   PAPER SCALE: 2M exploration frames, 100k adaptation frames, 3 seeds, paper-size agents.
 envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]
 seeds: [0, 1, 2]
+adapt: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
 dense: {envs: [rs_lift, rs_stack, ms_faucet]}
 probe: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
 recon: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}

@@ -75,7 +75,7 @@ def test_actor_std_bounds_and_range():
 @pytest.mark.parametrize("objects", [1, 2])
 def test_object_model_shapes(objects):
     cfg = load_agent_config("focus", "small")
-    model = ObjectModel(100, objects + 1, cfg)
+    model = ObjectModel(100, objects + 1, 4, cfg)
     latents = model.latents(torch.randn(2, 3, 100))
     assert latents.shape == (2, 3, objects + 1, cfg.objects.latent)
     rgbd, logits = model.decode(latents)

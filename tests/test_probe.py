@@ -164,3 +164,29 @@ def test_probe_trains_both_models_on_identical_batches(stack_data, tmp_path):
     assert json.loads((tmp_path / "probe.json").read_text())["env"] == "rs_stack"
     for name in ("curves.png", "grid.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_probe_under_code_scores_positions_and_rgb_only(stack_data, tmp_path):
+    """Under the code protocol both models are RGB-only and predict the cubes' positions
+    (FOCUS's heads, Dreamer's proprio head): the probe scores RGB (no depth) and the
+    position error in cm, beside the mean training position."""
+    from focus.probe.train import run_probe
+    from focus.protocols import load_protocol
+
+    data, probe, _ = stack_data
+    summary = run_probe("rs_stack", data, tmp_path, probe, 0, 1, protocol=load_protocol("code"))
+    assert summary["protocol"] == "code"
+    with (tmp_path / "metrics.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    # Baselines: prior (IoU, CE), all-background (IoU), mean image (RGB), mean position; per
+    # evaluation and mode: FOCUS RGB, IoU, CE, position; own slot RGB; Dreamer RGB, position.
+    evaluations = probe.updates // probe.eval_every
+    assert len(rows) == 2 * 2 * 5 + evaluations * 2 * 2 * 2 * 7
+    assert not any(r["metric"] == "depth_mse" for r in rows)
+    errors = {
+        (r["model"], r["split"]): float(r["value"]) for r in rows if r["metric"] == "pos_error_cm"
+    }
+    assert {m for m, _ in errors} == {"focus", "dreamer", "mean_position"}
+    scored = [v for (_, split), v in errors.items() if split == "all"]  # moved: NaN if none
+    assert scored and all(0.0 < v < 100.0 for v in scored)

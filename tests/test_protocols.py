@@ -357,7 +357,8 @@ def test_adaptation_under_code_starts_fresh_with_a_seed_phase(tmp_path):
 
 @pytest.mark.parametrize("agent", ["focus", "dreamer", "p2e", "apt", "random"])
 def test_explore_under_code_runs_every_agent(agent, tmp_path):
-    overrides = {"explore": {"frames": 200}, "seed_frames": 48, "train_every": 20}
+    overrides = {"explore": {"frames": 100}, "seed_frames": 50, "train_every": 10}
+    overrides["envs"] = {"num": 1, "overlap": False, "eval_workers": 0}  # the serial loop
     summary = run_stage(
         RunSpec(
             "explore",
@@ -370,7 +371,7 @@ def test_explore_under_code_runs_every_agent(agent, tmp_path):
             protocol="code",
         )
     )
-    assert summary["frames"] == 200 and summary["protocol"] == "code"
+    assert summary["frames"] == 100 and summary["protocol"] == "code"
     assert (
         summary["metrics"]
         == "contact per_frame, placements per_frame, angle chord, left negative_y"

@@ -15,6 +15,7 @@ def _step(episode: int, t: int, last: bool, rng: np.random.Generator) -> dict:
         "depth": rng.uniform(0.3, 3.0, (64, 64, 1)).astype(np.float32),
         "segmentation": rng.integers(0, 3, (64, 64), dtype=np.uint8),
         "proprio": np.full(25, t, dtype=np.float32),
+        "object_pos": np.full((2, 3), 0.01 * t, dtype=np.float32),
         "action": rng.uniform(-1, 1, 4).astype(np.float32),
         "reward": float(episode),
         "is_first": t == 0,

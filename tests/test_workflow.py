@@ -108,6 +108,34 @@ def test_unknown_agent_names_stop_the_plan_naming_them(override, key, unknown, v
     assert message in result.stdout + result.stderr
 
 
+def test_study_config_plans_the_exploration_study(tmp_path):
+    """config/study.yaml: rs_lift explored by the four agents and the control, two seeds,
+    both protocols; nothing else trains."""
+    where = ["--configfile", "config/study.yaml", "--config", f"results={tmp_path}/r"]
+    counts = _job_counts(_snakemake("-n", *where, f"reports={tmp_path}/p").stdout)
+    assert counts == {
+        "envcheck": 1,
+        "explore": 2 * 5 * 2,  # protocols x (agents + control) x seeds
+        "scope": 1,
+        "aggregate": 1,
+        "figures": 1,
+        "report": 1,
+        "all": 1,
+        "total": 26,
+    }
+    study = load_run_config("study")
+    assert (study.explore.frames, study.train_every, study.seed_frames) == (30000, 10, 4000)
+    assert study.job_cores(learns=True) == 1  # the serial loop: two jobs at once on 2 cores
+
+
+def test_adapt_envs_must_be_explored(tmp_path):
+    result = _snakemake(
+        "-n", "--config", f"results={tmp_path}/r", "adapt={envs: [ms_can]}", check=False
+    )
+    assert result.returncode != 0
+    assert "config key 'adapt.envs': unknown ['ms_can']" in result.stdout + result.stderr
+
+
 def test_default_config_plans_the_whole_pipeline(tmp_path):
     result = _snakemake("-n", "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p")
     counts = _job_counts(result.stdout)
@@ -179,7 +207,8 @@ def test_ci_pipeline_end_to_end(tmp_path):
     assert config["protocols"] == ["text", "code"]
     report = (reports / "REPORT.md").read_text()
     assert "CI SCALE" in report
-    assert report.count("did not run:") == 4  # rs_stack and the ManiSkill envs, a line each
+    # rs_stack, the ManiSkill envs, P2E and APT: a line each
+    assert report.count("did not run:") == 6
     sections = dict(zip(("text", "code"), report.split("## Protocol `")[1:], strict=True))
     for protocol, section in sections.items():
         assert section.startswith(f"{protocol}`: {load_protocol(protocol).summary}")
@@ -194,7 +223,7 @@ def test_ci_pipeline_end_to_end(tmp_path):
         _assert_our_cells(config, reports, protocol)
         assert f"### World-model probe ({protocol})" in section
         assert "| rs_lift | cube |" in section and "- rs_lift: preset `small`, 6 updates" in section
-        for agent in published.ROWS:  # ours, then the paper's value (— for the control)
+        for agent in [*config["agents"], CONTROL]:  # ours, then the paper's (— for the control)
             label = re.escape(published.AGENT_LABELS[agent])
             assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", section), agent
         assert "| Red cube | FOCUS | " in section.split("### Against the random control")[1]
@@ -217,21 +246,23 @@ def test_ci_pipeline_end_to_end(tmp_path):
     assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
     # (Snakemake compares content checksums, so a mere touch would not count).
-    agent_file = ROOT / "config" / "agents" / "apt.yaml"
+    agent_file = ROOT / "config" / "agents" / "dreamer.yaml"
     original = agent_file.read_text()
     try:
         agent_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
         counts = _job_counts(_snakemake("-n", *where).stdout)
     finally:
         agent_file.write_text(original)
-    assert counts == {
-        "explore": 2,  # one per protocol
+    assert counts == {  # Dreamer's runs under each protocol, and the recon that reads them
+        "explore": 2,
         "adapt": 2,
+        "dense": 2,
+        "recon": 2,
         "aggregate": 1,
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 8,
+        "total": 12,
     }
     # Changing the code protocol reruns its jobs only: the text protocol's run directories
     # are its own, and none of them is planned.

@@ -13,7 +13,7 @@ from torch import nn
 from focus.agents.config import AgentConfig
 from focus.agents.decoders import Decoder, ImageDecoder, Reconstruction
 from focus.agents.object_model import ObjectModel
-from focus.nets.dists import categorical_kl, symlog, unit_gaussian_nll
+from focus.nets.dists import categorical_kl, symexp, symlog, unit_gaussian_nll
 from focus.nets.layers import MLP, ConvEncoder
 from focus.nets.rssm import RSSM, State
 
@@ -109,6 +109,7 @@ class WorldModel(nn.Module):
     ) -> None:
         super().__init__()
         self.cfg = cfg
+        self.objects = objects
         self.encoder = Encoder(image_size, proprio_dim, objects, cfg)
         self.embed_dim = self.encoder.out_dim
         r = cfg.rssm
@@ -163,6 +164,18 @@ class WorldModel(nn.Module):
     def reconstruct(self, feature: torch.Tensor) -> Reconstruction:
         """The decoded image of features (..., F)."""
         return self.decoder.reconstruct(feature)
+
+    def predicted_positions(self, feature: torch.Tensor) -> torch.Tensor | None:
+        """The objects' positions (..., N, 3), metres, that features (..., F) predict: FOCUS's
+        per-object heads, or the proprio head's position targets; None where neither."""
+        if isinstance(self.decoder, ObjectModel) and self.decoder.position_head is not None:
+            predicted = self.decoder.positions(self.decoder.latents(feature))
+        elif self.vector_targets:
+            flat = self.proprio_head(feature)[..., -3 * self.objects :]
+            predicted = flat.reshape(*flat.shape[:-1], self.objects, 3)
+        else:
+            return None
+        return symexp(predicted) if self.cfg.symlog_vectors else predicted
 
     def compile(self) -> None:
         """Compiles (torch.compile) the convolutional encoder and decoder, where an update

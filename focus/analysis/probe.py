@@ -39,6 +39,10 @@ CELLS = [
     ("rgb_all_dreamer", "dreamer", "posterior", "all", "rgb_mse"),
     ("rgb_moved_focus_open_loop", "focus", "open_loop", "moved", "rgb_mse"),
     ("rgb_moved_dreamer_open_loop", "dreamer", "open_loop", "moved", "rgb_mse"),
+    # Where the models predict the objects' positions (the `code` protocol): error in cm.
+    ("pos_moved_focus", "focus", "posterior", "moved", "pos_error_cm"),
+    ("pos_moved_dreamer", "dreamer", "posterior", "moved", "pos_error_cm"),
+    ("pos_moved_mean", "mean_position", "none", "moved", "pos_error_cm"),
 ]
 
 
@@ -170,8 +174,9 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
         "| env | object | moved frames | IoU moved: FOCUS (open-loop) / prior | IoU all: FOCUS / "
         "prior | RGB MSE moved: FOCUS / own slot / Dreamer / mean image | depth MSE moved: "
         "FOCUS / Dreamer / mean image | RGB MSE moved, open-loop: FOCUS / Dreamer | masks "
-        f"follow (IoU ≥ {IOU_TARGET} and ≥ prior + {IOU_MARGIN}) | FOCUS < Dreamer (RGB moved) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        f"follow (IoU ≥ {IOU_TARGET} and ≥ prior + {IOU_MARGIN}) | FOCUS < Dreamer (RGB moved) | "
+        "position error moved (cm): FOCUS / Dreamer / mean position |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in table.itertuples():
         lines.append(
@@ -182,7 +187,9 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
             f"{_f(r.rgb_moved_mean_image, 4)} | {_f(r.depth_moved_focus, 4)} / "
             f"{_f(r.depth_moved_dreamer, 4)} / {_f(r.depth_moved_mean_image, 4)} | "
             f"{_f(r.rgb_moved_focus_open_loop, 4)} / {_f(r.rgb_moved_dreamer_open_loop, 4)} | "
-            f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} |"
+            f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} | "
+            f"{_f(r.pos_moved_focus, 2)} / {_f(r.pos_moved_dreamer, 2)} / "
+            f"{_f(r.pos_moved_mean, 2)} |"
         )
     return lines
 

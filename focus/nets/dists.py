@@ -77,6 +77,11 @@ def symlog(x: torch.Tensor) -> torch.Tensor:
     return torch.sign(x) * torch.log1p(x.abs())
 
 
+def symexp(x: torch.Tensor) -> torch.Tensor:
+    """The inverse of `symlog`: sign(x) (exp(|x|) - 1)."""
+    return torch.sign(x) * torch.expm1(x.abs())
+
+
 def unit_gaussian_nll(pred: torch.Tensor, target: torch.Tensor, dims: int) -> torch.Tensor:
     """Negative log-likelihood of a unit-variance Gaussian without its constant, summed over
     the last `dims` axes."""

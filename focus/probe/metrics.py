@@ -88,3 +88,14 @@ def all_background(shape: tuple[int, int], slots: int) -> np.ndarray:
 def mean_image(images: np.ndarray) -> np.ndarray:
     """The mean of training images (..., 4, H, W): (4, H, W)."""
     return images.reshape(-1, *images.shape[-3:]).mean(0)
+
+
+def position_error_cm(
+    predicted: np.ndarray, truth: np.ndarray, obj: int, select: np.ndarray
+) -> float:
+    """Mean distance (cm) over the selected frames between the predicted and the true
+    position of object `obj`; predicted broadcastable to truth (E, T, N, 3)."""
+    chosen = np.broadcast_to(predicted, truth.shape)[select][:, obj]
+    if not len(chosen):
+        return float("nan")
+    return float(100.0 * np.linalg.norm(chosen - truth[select][:, obj], axis=-1).mean())

@@ -37,9 +37,10 @@ from focus.protocols import Protocol, load_protocol
 
 @dataclass
 class Prediction:
-    image: np.ndarray  # (E, T, 4, H, W), in the model's image space (`model_images`)
+    image: np.ndarray  # (E, T, C, H, W), in the model's image space (`model_images`)
     masks: np.ndarray | None  # FOCUS: (E, T, S, H, W)
-    slots: np.ndarray | None  # FOCUS: (E, T, S, 4, H, W)
+    slots: np.ndarray | None  # FOCUS: (E, T, S, C, H, W)
+    positions: np.ndarray | None  # (E, T, N, 3) metres, where the model predicts them
 
 
 def spaces(data: dict[str, np.ndarray], objects: int) -> tuple[gym.spaces.Dict, gym.spaces.Box]:
@@ -61,16 +62,19 @@ def predict(agent: Agent, episodes: dict[str, np.ndarray], context: int | None) 
     """Reconstructions of whole episodes: posterior (`context` None) or open-loop, seeing the
     first `context` frames and then only the recorded actions."""
     wm = agent.wm
-    parts: dict[str, list[np.ndarray]] = {"image": [], "masks": [], "slots": []}
+    parts: dict[str, list[np.ndarray]] = {"image": [], "masks": [], "slots": [], "positions": []}
     for e in range(episodes["rgb"].shape[0]):
         batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in agent.batch_keys})
         with agent.autocast():
             states = wm.observe(batch)[0] if context is None else wm.open_loop(batch, context)
             rec = wm.reconstruct(states.feature())
+            positions = wm.predicted_positions(states.feature())
         parts["image"].append(rec.image[0].float().cpu().numpy())
         if rec.masks is not None and rec.slots is not None:
             parts["masks"].append(rec.masks[0].float().cpu().numpy())
             parts["slots"].append(rec.slots[0].float().cpu().numpy())
+        if positions is not None:
+            parts["positions"].append(positions[0].float().cpu().numpy())
     stacked = {k: np.stack(v) if v else None for k, v in parts.items()}
     return Prediction(**stacked)  # type: ignore[arg-type]
 
@@ -144,6 +148,33 @@ def score_models(
                 ):
                     rows.append(("focus_slot", split, name, metric, value, count))
     return rows
+
+
+def score_positions(
+    predictions: dict[str, Prediction], true: np.ndarray, splits: dict, names: list[str]
+) -> list[tuple[str, str, str, str, float, int]]:
+    """Position error (cm) of each model that predicts positions, per split and object;
+    true (E, T, N, 3) the episodes' `object_pos`."""
+    rows = []
+    for model, pred in predictions.items():
+        if pred.positions is None:
+            continue
+        for split, selections in splits.items():
+            for i, name in enumerate(names):
+                value = pm.position_error_cm(pred.positions, true, i, selections[i])
+                rows.append((model, split, name, "pos_error_cm", value, int(selections[i].sum())))
+    return rows
+
+
+def score_mean_position(
+    train: np.ndarray, true: np.ndarray, splits: dict, names: list[str]
+) -> list[tuple[str, str, str, str, float, int]]:
+    """The mean training position of each object as a prediction (`mean_position`)."""
+    mean = train.reshape(-1, *train.shape[-2:]).mean(0)
+    prediction = Prediction(np.zeros(0), None, None, mean)
+    return [
+        ("mean_position", *r[1:]) for r in score_positions({"m": prediction}, true, splits, names)
+    ]
 
 
 def score_mask_baselines(
@@ -275,6 +306,10 @@ def train_world_models(
         baselines = score_mask_baselines(data.train["segmentation"], truth, data.splits, data.names)
         train_images = model_images(agents["dreamer"], data.train)
         baselines += score_mean_image(train_images, target, truth, data.splits, data.names)
+        if _predicts_positions(agents):
+            baselines += score_mean_position(
+                data.train["object_pos"], data.heldout["object_pos"], data.splits, data.names
+            )
         for row in baselines:
             write("metrics", _row(data.label, 0, row[0], "none", *row[1:]))
     else:
@@ -390,6 +425,11 @@ def run_probe(
     return summary
 
 
+def _predicts_positions(agents: dict[str, Agent]) -> bool:
+    """Whether a model predicts positions (its heads or its proprio head's targets)."""
+    return any(a.cfg.object_pos.decoder or a.cfg.object_pos.object_heads for a in agents.values())
+
+
 def _row(env, updates, model, mode, split, obj, metric, value, count) -> dict[str, Any]:
     return dict(
         zip(
@@ -408,6 +448,10 @@ def _evaluation(
     rows = []
     for mode, seen in (("posterior", None), ("open_loop", context)):
         predictions = {m: predict(a, data.heldout, seen) for m, a in agents.items()}
-        for row in score_models(predictions, target, truth, data.splits, data.names):
+        scores = score_models(predictions, target, truth, data.splits, data.names)
+        if _predicts_positions(agents):
+            true = data.heldout["object_pos"]
+            scores += score_positions(predictions, true, data.splits, data.names)
+        for row in scores:
             rows.append(_row(data.label, update, row[0], mode, *row[1:]))
     return rows

@@ -45,6 +45,7 @@ check_names("agents", config["agents"], AGENT_NAMES)
 check_names("dense.agents", config["dense"]["agents"], AGENT_NAMES)
 check_names("controls", config["controls"], CONTROL_NAMES)
 check_names("protocols", PROTOCOLS, protocols())
+check_names("adapt.envs", config["adapt"]["envs"], config["envs"])  # adapts an explore run
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
 # What a training job (explore, dense, adapt) keeps busy, from the budget's envs (a control
@@ -138,7 +139,7 @@ def adapt_targets():
     return [
         run_dir("adapt", env, task, agent, f"seed{seed}", "summary.json", protocol=protocol)
         for protocol in PROTOCOLS
-        for env in config["envs"]
+        for env in config["adapt"]["envs"]
         for task in ENV_TASKS[env]
         for agent in config["agents"]
         for seed in SEEDS

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline config (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [budget, protocols, scale, envs, agents, controls, seeds, dense, probe, offline, recon, env_notes, results, container, reports, resources]
+required: [budget, protocols, scale, envs, agents, controls, seeds, adapt, dense, probe, offline, recon, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   # Names are checked by workflow/rules/common.smk against the package's own list
@@ -28,7 +28,7 @@ definitions:
       runtime: {type: integer, minimum: 1, description: minutes}
       threads: {type: integer, minimum: 1}
 properties:
-  budget: {type: string, enum: [quick, paper, ci], description: config/budgets/<budget>.yaml}
+  budget: {type: string, enum: [quick, paper, ci, study], description: config/budgets/<budget>.yaml}
   protocols:
     type: array
     minItems: 1
@@ -40,6 +40,12 @@ properties:
   agents: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/agent"}}
   controls: {type: array, uniqueItems: true, items: {$ref: "#/definitions/control"}}
   seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+  adapt:
+    type: object
+    additionalProperties: false
+    required: [envs]
+    properties:
+      envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
   dense:
     type: object
     additionalProperties: false

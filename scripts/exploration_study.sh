@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Runs (or resumes) the exploration study of config/study.yaml: rs_lift, 30k frames, the four
+# agents and the random control, two seeds, both protocols; about two hours per protocol on
+# 2 cores. Every run checkpoints every 2,000 frames: stopped or killed, the same command goes
+# on from there. Results in results/study/, tables and figures in reports/study/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export PATH="$PWD/.venv/bin:$PATH"
+snakemake --cores "${CORES:-all}" --configfile config/study.yaml --rerun-incomplete "$@"
