@@ -144,3 +144,26 @@ def processes_gone(pids: list[int], timeout: float = 20.0) -> bool:
             return True
         time.sleep(0.1)
     return False
+
+
+def assert_card(folder: Path) -> None:
+    """`focus check-env`'s card in `folder`: a row of card.png and an entry per protocol, each
+    with the observation spec, objects visible at reset, speed and a contact in its scripted
+    episode, and the simulator's versions."""
+    import json
+
+    card = json.loads((folder / "card.json").read_text())
+    assert (folder / "card.png").stat().st_size > 10_000
+    assert list(card["protocols"]) == ["text", "code"]
+    objects = len(card["objects"])
+    for entry in card["protocols"].values():
+        assert entry["observation_spec"]["rgb"] == {"shape": [64, 64, 3], "dtype": "uint8"}
+        assert entry["observation_spec"]["object_pos"] == {
+            "shape": [objects, 3],
+            "dtype": "float32",
+        }
+        assert all(count > 0 for count in entry["object_pixels_at_reset"].values())
+        assert entry["agent_steps_per_s"]["random"] > 0
+        assert entry["episodes"]["scripted"]["contact_ours"] > 0
+        assert set(entry["area_centres_in_view"]) == {"up", "far", "close", "left", "right"}
+    assert set(card["versions"]) in ({"robosuite", "mujoco"}, {"mani_skill", "sapien"})

@@ -1,11 +1,11 @@
 """The `focus` command: env data check cards, asset checks, error messages."""
 
-import json
 import os
 import subprocess
 import sys
 
 import pytest
+from helpers import assert_card
 
 from focus.cli import main
 
@@ -37,19 +37,10 @@ def test_assets_check_reports_ok_and_missing(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["rs_lift", "ms_can"])
-def test_check_env_writes_card(name, tmp_path):
-    assert main(["check-env", name, "--out", str(tmp_path)]) == 0
-    card = json.loads((tmp_path / "card.json").read_text())
-    assert (tmp_path / "card.png").stat().st_size > 10_000
-    assert list(card["protocols"]) == ["text", "code"]  # a row of card.png each
-    for entry in card["protocols"].values():
-        assert entry["observation_spec"]["rgb"] == {"shape": [64, 64, 3], "dtype": "uint8"}
-        assert entry["observation_spec"]["object_pos"] == {"shape": [1, 3], "dtype": "float32"}
-        assert all(count > 0 for count in entry["object_pixels_at_reset"].values())
-        assert entry["agent_steps_per_s"]["random"] > 0
-        assert entry["episodes"]["scripted"]["contact_ours"] > 0
-    assert set(card["versions"]) in ({"robosuite", "mujoco"}, {"mani_skill", "sapien"})
+def test_check_env_writes_card(tmp_path):
+    """ManiSkill here (robosuite's card: the ci pipeline test's env check)."""
+    assert main(["check-env", "ms_can", "--out", str(tmp_path)]) == 0
+    assert_card(tmp_path)
 
 
 @pytest.mark.slow

@@ -118,7 +118,7 @@ def test_unknown_budget_lists_valid_budgets():
     from focus.runner.config import load_run_config
 
     with pytest.raises(
-        ConfigError, match=r"^unknown budget 'qiuck'; valid budgets: ci, paper, quick$"
+        ConfigError, match=r"^unknown budget 'qiuck'; valid budgets: ci, paper, quick, study$"
     ):
         load_run_config("qiuck")
 

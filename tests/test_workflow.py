@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from helpers import pipeline_config
+from helpers import assert_card, pipeline_config
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.analysis import published
@@ -203,6 +203,7 @@ def test_ci_pipeline_end_to_end(tmp_path):
         f"reports={reports}",
     ]
     _snakemake(*where)
+    assert_card(results / "envcheck" / "rs_lift")  # the env check of both protocols
     config = pipeline_config("ci.yaml")
     assert config["protocols"] == ["text", "code"]
     report = (reports / "REPORT.md").read_text()
@@ -253,16 +254,17 @@ def test_ci_pipeline_end_to_end(tmp_path):
         counts = _job_counts(_snakemake("-n", *where).stdout)
     finally:
         agent_file.write_text(original)
-    assert counts == {  # Dreamer's runs under each protocol, and the recon that reads them
+    assert counts == {  # Dreamer's runs under each protocol, and the probe and recon (its model)
         "explore": 2,
         "adapt": 2,
         "dense": 2,
+        "probe": 2,
         "recon": 2,
         "aggregate": 1,
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 12,
+        "total": 14,
     }
     # Changing the code protocol reruns its jobs only: the text protocol's run directories
     # are its own, and none of them is planned.
