@@ -48,7 +48,9 @@ class Camera:
         )
 
 
-def look_at_camera(eye: np.ndarray, target: np.ndarray, up: np.ndarray, fovy: float, size: int):
+def look_at_camera(
+    eye: np.ndarray, target: np.ndarray, up: np.ndarray, fovy: float, size: int
+) -> Camera:
     """The `Camera` at `eye` looking at `target` (`up` roughly up), vertical field of view
     `fovy` degrees, a square image of `size` pixels."""
     forward = np.asarray(target, dtype=np.float64) - np.asarray(eye, dtype=np.float64)
