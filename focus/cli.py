@@ -18,10 +18,9 @@ def _protocol(args: argparse.Namespace):
 
 def _env_overrides(args: argparse.Namespace, cfg) -> dict:
     """The env's settings of the protocol, then the budget's."""
-    from focus.config import union
     from focus.envs.config import protocol_overrides
 
-    return union(protocol_overrides(_protocol(args), args.env), cfg.env_overrides)
+    return protocol_overrides(_protocol(args), args.env, cfg.env_overrides)
 
 
 def _check_env(args: argparse.Namespace) -> None:

@@ -26,10 +26,6 @@ from focus.runner.loop import RunSpec, run_stage
 TEXT, CODE = load_protocol("text"), load_protocol("code")
 
 
-def _code_env(name: str, **overrides):
-    return make_env(name, **union(protocol_overrides(CODE, name), overrides))
-
-
 def test_protocols_are_text_first_then_code():
     assert protocols() == ["text", "code"]
     assert TEXT.run == TEXT.agents == TEXT.sizes == TEXT.envs == {}

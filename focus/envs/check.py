@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 
 from focus import provenance
-from focus.config import union
 from focus.envs.base import ObjectCentricEnv
 from focus.envs.config import protocol_overrides
 from focus.envs.driver import run_episode
@@ -123,9 +122,7 @@ def check_env(name: str, out: Path, seed: int = 0, **overrides: Any) -> dict[str
     """Runs the check under every protocol (`overrides` over each protocol's settings) and
     writes `out/card.png` and `out/card.json`; returns the card."""
     envs = {
-        protocol: make_env(
-            name, **union(protocol_overrides(load_protocol(protocol), name), overrides)
-        )
+        protocol: make_env(name, **protocol_overrides(load_protocol(protocol), name, overrides))
         for protocol in protocols()
     }  # a bad name or override fails before any write
     try:

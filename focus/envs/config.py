@@ -159,9 +159,12 @@ def env_names(path: Path = ENVS_FILE) -> list[str]:
     return list(_load_raw(path)["envs"])
 
 
-def protocol_overrides(protocol: Protocol, name: str) -> dict[str, Any]:
+def protocol_overrides(
+    protocol: Protocol, name: str, then: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """The flat overrides (as `load_env_config` takes them) of `protocol` for env `name`:
-    its `common`, simulator and `envs.<name>` blocks, in that order."""
+    its `common`, simulator and `envs.<name>` blocks, in that order, then `then` (a budget's
+    `env_overrides`, a caller's)."""
     raw = _load_raw(ENVS_FILE)
     if name not in raw["envs"]:
         raise UnknownEnvError(f"unknown env '{name}'; valid envs: {', '.join(raw['envs'])}")
@@ -173,7 +176,7 @@ def protocol_overrides(protocol: Protocol, name: str) -> dict[str, Any]:
     flat: dict[str, Any] = {}
     for block in (blocks.get("common"), blocks.get(simulator), blocks.get("envs", {}).get(name)):
         flat = union(flat, block or {})
-    return flat
+    return union(flat, then or {})
 
 
 def load_env_config(name: str, overrides: dict[str, Any] | None = None) -> EnvConfig:

@@ -25,7 +25,7 @@ from focus import provenance
 from focus.agents import load_agent_config, make_agent
 from focus.agents.config import CONTROL
 from focus.agents.control import RandomControl
-from focus.config import to_dict, union
+from focus.config import to_dict
 from focus.data import Replay
 from focus.envs import make_env
 from focus.envs.config import EnvConfig, load_env_config, protocol_overrides
@@ -82,9 +82,7 @@ class Run:
             else None
         )
         # The env's settings: the protocol's, then the budget's (every worker builds them).
-        self.env_overrides = union(
-            protocol_overrides(self.protocol, spec.env), self.cfg.env_overrides
-        )
+        self.env_overrides = protocol_overrides(self.protocol, spec.env, self.cfg.env_overrides)
         self.env_cfg: EnvConfig = load_env_config(spec.env, self.env_overrides)
         self.task = None if spec.stage == "dense" else (spec.task or next(iter(self.env_cfg.tasks)))
         if self.task is not None and self.task not in self.env_cfg.tasks:
