@@ -134,7 +134,8 @@ class ObjectCentricEnv(gym.Env):
         self._steps = 0
         if self._mask_positions is not None:
             self._mask_positions.reset()
-        return self._observe(), self._info(contact=False)
+        state = self.backend.object_state()
+        return self._observe(state), self._info(False, state)
 
     def step(
         self, action: np.ndarray
@@ -148,7 +149,8 @@ class ObjectCentricEnv(gym.Env):
             contact = contact or frame.contact
         self._steps += 1
         truncated = self._steps >= self.config.episode_steps
-        return self._observe(), reward, False, truncated, self._info(contact)
+        state = self.backend.object_state()  # read once: the observation and the info share it
+        return self._observe(state), reward, False, truncated, self._info(contact, state)
 
     def _check_action(self, action: Any) -> np.ndarray:
         array = np.asarray(action, dtype=np.float64)
@@ -161,10 +163,10 @@ class ObjectCentricEnv(gym.Env):
             raise InvalidActionError(f"{self.config.name}: action has NaN or inf: {array}")
         return np.clip(array, -1.0, 1.0)
 
-    def _observe(self) -> dict[str, np.ndarray]:
+    def _observe(self, state: ObjectState) -> dict[str, np.ndarray]:
         images = self.backend.render()
         if self._mask_positions is None:
-            positions = self.backend.object_state().position
+            positions = state.position
         else:
             camera = self.backend.camera()
             positions = self._mask_positions.update(images.segmentation, images.depth, camera)
@@ -176,8 +178,7 @@ class ObjectCentricEnv(gym.Env):
             "object_pos": positions.astype(np.float32),
         }
 
-    def _info(self, contact: bool) -> dict[str, Any]:
-        state = self.backend.object_state()
+    def _info(self, contact: bool, state: ObjectState) -> dict[str, Any]:
         flags = area_flags(state.position[0], self.config.areas)
         return {
             "object_pos": state.position,
