@@ -70,6 +70,29 @@ def _parse_overrides(pairs: list[str]) -> dict:
     return overrides
 
 
+MODEL_SET_HELP = "KEY=VALUE for both models, or MODEL:KEY=VALUE for focus or dreamer only"
+
+
+def _parse_model_overrides(pairs: list[str]) -> dict[str, dict]:
+    """`--agent-set` of the probe and offline stages: `KEY=VALUE` for both models, or
+    `MODEL:KEY=VALUE` for one of them (focus or dreamer); -> each model's nested dict."""
+    from focus.probe.config import PROBE_MODELS
+
+    chosen: dict[str, list[str]] = {m: [] for m in PROBE_MODELS}
+    for pair in pairs:
+        model, sep, _ = pair.partition("=")[0].partition(":")
+        if not sep:
+            for own in chosen.values():
+                own.append(pair)
+        elif model in chosen:
+            chosen[model].append(pair[len(model) + 1 :])
+        else:
+            raise FocusError(
+                f"--agent-set '{pair}': '{model}' is not a probed model ({', '.join(PROBE_MODELS)})"
+            )
+    return {model: _parse_overrides(own) for model, own in chosen.items()}
+
+
 def _number_or_yaml(text: str):
     """YAML 1.1 reads `1e-4` as a string; on the command line it is a number."""
     import yaml
@@ -147,7 +170,7 @@ def _probe(args: argparse.Namespace) -> None:
         cfg.probe,
         args.seed,
         cfg.log_every,
-        _parse_overrides(args.agent_set),
+        _parse_model_overrides(args.agent_set),
         _protocol(args),
     )
     rates = ", ".join(f"{m} {s:.3f} s" for m, s in summary["seconds_per_update"].items())
@@ -186,7 +209,7 @@ def _offline(args: argparse.Namespace) -> None:
         cfg.offline,
         args.seed,
         cfg.log_every,
-        _parse_overrides(args.agent_set),
+        _parse_model_overrides(args.agent_set),
         _protocol(args),
     )
     print(f"offline {summary['name']}: {summary['updates']} updates; figure in {args.out}")
@@ -196,6 +219,19 @@ def _probe_summary(args: argparse.Namespace) -> None:
     from focus.analysis.probe import write_summary
 
     print(f"probe summary: {write_summary(Path(args.results), Path(args.out))}")
+
+
+def _probe_compare(args: argparse.Namespace) -> None:
+    from focus.analysis.ablations import write_comparison
+
+    runs = {}
+    for pair in args.runs:
+        label, sep, folder = pair.partition("=")
+        if not sep or not label or not folder:
+            raise FocusError(f"--run needs LABEL=DIR, got '{pair}'")
+        runs[label] = Path(folder)
+    path = write_comparison(runs, args.updates, args.window, Path(args.out))
+    print(f"probe comparison: {path}")
 
 
 def _analysis(args: argparse.Namespace) -> None:
@@ -286,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     probe.add_argument("--env", required=True)
     probe.add_argument("--data", required=True, help="dataset directory of `focus probe-data`")
     probe.add_argument("--out", required=True, help="directory for metrics, curves and grid")
-    probe.add_argument("--agent-set", action="append", default=[], help="both models' KEY=VALUE")
+    probe.add_argument("--agent-set", action="append", default=[], help=MODEL_SET_HELP)
     for probe_parser, run in ((probe_data, _probe_data), (probe, _probe)):
         probe_parser.add_argument("--seed", type=int, default=0)
         probe_parser.add_argument("--budget", default="quick", help="config/budgets/<budget>.yaml")
@@ -309,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     offline.add_argument("--dataset", required=True, help="directory with recording.yaml")
     offline.add_argument("--source", required=True, help="whose masks (`focus segment`)")
     offline.add_argument("--out", required=True, help="run directory; rerunning resumes it")
-    offline.add_argument("--agent-set", action="append", default=[], help="both models' KEY=VALUE")
+    offline.add_argument("--agent-set", action="append", default=[], help=MODEL_SET_HELP)
     for offline_parser, run in ((record, _offline_record), (offline, _offline)):
         offline_parser.add_argument("--seed", type=int, default=0)
         offline_parser.add_argument(
@@ -323,6 +359,21 @@ def build_parser() -> argparse.ArgumentParser:
     summary.add_argument("--results", default="results")
     summary.add_argument("--out", required=True)
     summary.set_defaults(run=_probe_summary)
+
+    compare = sub.add_parser("probe-compare", help="probe runs side by side (ablations)")
+    compare.add_argument(
+        "--run",
+        action="append",
+        dest="runs",
+        required=True,
+        help="LABEL=DIR of a probe run; the first is the reference",
+    )
+    compare.add_argument("--updates", type=int, required=True, help="compared at this update")
+    compare.add_argument(
+        "--window", type=int, default=1000, help="scores also averaged over these last updates"
+    )
+    compare.add_argument("--out", required=True)
+    compare.set_defaults(run=_probe_compare)
 
     for stage, text in (
         ("aggregate", "run directories -> tidy data and Tables 1 and 2"),

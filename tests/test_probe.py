@@ -99,6 +99,55 @@ def test_probe_table_verdicts_on_synthetic_metrics():
     assert "| no | yes |" in text and "| — | — |" in text
 
 
+def _probe_run(folder, ious, env_config, focus_cfg):
+    """A probe run's files as the probe writes them: moved IoU of FOCUS at each update of
+    `ious`, its data's env config, the models' configs."""
+    import pandas as pd
+
+    rows = [["e", 0, "static_prior", "none", "moved", "a", "iou", 0.1, 10]]
+    for updates, value in ious.items():
+        rows.append(["e", updates, "focus", "posterior", "moved", "a", "iou", value, 10])
+        rows.append(["e", updates, "dreamer", "posterior", "moved", "a", "rgb_mse", 0.02, 10])
+    folder.mkdir(parents=True)
+    pd.DataFrame(rows, columns=pm.METRIC_FIELDS).to_csv(folder / "metrics.csv", index=False)
+    (folder / "data").mkdir()
+    (folder / "data" / "dataset.json").write_text(json.dumps({"env_config": env_config}))
+    summary = {"dataset": str(folder / "data"), "agent_configs": {"focus": focus_cfg}}
+    (folder / "probe.json").write_text(json.dumps(summary))
+    return folder
+
+
+def test_probe_comparison_scores_at_an_update_its_window_mean_and_what_differs(tmp_path):
+    from focus.analysis.ablations import write_comparison
+    from focus.errors import FocusError
+
+    env = {"sim": {"camera": {"distance": 0.75}}}
+    runs = {
+        "ref": _probe_run(tmp_path / "ref", {2: 0.2, 3: 0.4, 4: 0.3, 5: 0.9}, env, {"depth": True}),
+        "cam": _probe_run(
+            tmp_path / "cam",
+            {2: 0.1, 3: 0.2, 4: 0.6},
+            {"sim": {"camera": {"distance": 1.3}}},
+            {"depth": True},
+        ),
+        "rgb": _probe_run(tmp_path / "rgb", {2: 0.3, 3: 0.3, 4: 0.3}, env, {"depth": False}),
+    }
+    path = write_comparison(runs, updates=4, window=1, out=tmp_path / "out")
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "out" / "ablations.csv").set_index("run")
+    assert table["iou_moved"].tolist() == [0.3, 0.6, 0.3]  # at 4, not ref's last (5)
+    assert table["iou_moved_mean"].tolist() == pytest.approx([0.35, 0.4, 0.3])  # 3 and 4
+    assert table.loc["ref", "evaluations"] == 2 and table.loc["ref", "prior_iou_moved"] == 0.1
+    text = path.read_text()
+    assert "| ref | — | a | 0.300 (0.350) / 0.100 |" in text
+    assert "| cam | env: sim.camera.distance=1.3 | a | 0.600 (0.400) / 0.100 |" in text
+    assert "| rgb | focus: depth=False | a |" in text
+    assert (tmp_path / "out" / "curves.png").stat().st_size > 10_000
+    with pytest.raises(FocusError, match="run 'cam' reached 4 updates, not 5"):
+        write_comparison(runs, updates=5, window=1, out=tmp_path / "again")
+
+
 @pytest.fixture(scope="module")
 def stack_data(tmp_path_factory):
     """rs_stack: a lift and a push of each cube (episodes interleave the two objects)."""
@@ -190,3 +239,30 @@ def test_probe_under_code_scores_positions_and_rgb_only(stack_data, tmp_path):
     assert {m for m, _ in errors} == {"focus", "dreamer", "mean_position"}
     scored = [v for (_, split), v in errors.items() if split == "all"]  # moved: NaN if none
     assert scored and all(0.0 < v < 100.0 for v in scored)
+
+
+@pytest.mark.slow
+def test_probe_agent_set_reaches_one_model_or_both(stack_data, tmp_path, capsys):
+    """`--agent-set KEY=VALUE` sets both models, `MODEL:KEY=VALUE` one of them (the
+    ablations of docs/evidence/ablations/); an unknown model is a one-line error."""
+    from focus.cli import _parse_model_overrides, main
+
+    assert _parse_model_overrides(["model_opt.lr=1e-4", "focus:model_opt.lr=1e-3"]) == {
+        "focus": {"model_opt": {"lr": 1e-3}},
+        "dreamer": {"model_opt": {"lr": 1e-4}},
+    }
+    data, _, _ = stack_data
+    common = ["probe", "--env", "rs_stack", "--data", str(data), "--budget", "ci"]
+    common += ["--set", "probe.updates=1", "--set", "probe.eval_every=1"]
+    assert main([*common, "--out", str(tmp_path / "bad"), "--agent-set", "p2e:depth=false"]) == 1
+    assert "'p2e' is not a probed model (focus, dreamer)" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+    sets = ["--agent-set", "focus:object_pos.object_heads=true", "--agent-set", "depth=false"]
+    assert main([*common, "--out", str(tmp_path), *sets]) == 0
+    configs = json.loads((tmp_path / "probe.json").read_text())["agent_configs"]
+    assert configs["focus"]["object_pos"]["object_heads"] is True
+    assert configs["dreamer"]["object_pos"]["object_heads"] is False
+    assert configs["focus"]["depth"] is False and configs["dreamer"]["depth"] is False
+    with (tmp_path / "metrics.csv").open(newline="") as f:
+        scored = {r["model"] for r in csv.DictReader(f) if r["metric"] == "pos_error_cm"}
+    assert scored == {"focus", "mean_position"}

@@ -44,7 +44,7 @@ def run_offline(
     offline: OfflineConfig,
     seed: int,
     log_every: int,
-    agent_overrides: dict[str, Any] | None = None,
+    agent_overrides: dict[str, dict[str, Any]] | None = None,  # by model
     protocol: Protocol | None = None,
 ) -> dict[str, Any]:
     """Imports, trains for `offline.updates` (resuming), scores and draws; returns the
@@ -60,10 +60,13 @@ def run_offline(
         "seed": seed,
         "offline": to_dict(offline),
         "log_every": log_every,
-        "agent_overrides": agent_overrides or {},
+        "agent_overrides": {m: o for m, o in (agent_overrides or {}).items() if o},
     }
     recording = segmented_recording(dataset, source)  # before anything is written
-    models = [load_agent_config(m, offline.preset, agent_overrides, protocol) for m in PROBE_MODELS]
+    models = [
+        load_agent_config(m, offline.preset, (agent_overrides or {}).get(m), protocol)
+        for m in PROBE_MODELS
+    ]
     if any(uses_object_pos(cfg) for cfg in models) and camera_of(recording, MODEL_SIZE) is None:
         raise FocusError(
             f"{dataset}: the {protocol.name} protocol's world models need each object's "

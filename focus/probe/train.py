@@ -250,14 +250,14 @@ def _build_models(
     data: ProbeData,
     preset: str,
     seed: int,
-    overrides: dict[str, Any] | None,
+    overrides: dict[str, dict[str, Any]] | None,
     protocol: Protocol | None,
 ) -> dict[str, Agent]:
     obs_space, act_space = spaces(data.heldout, len(data.names))
     agents = {}
     for model in MODELS:
         torch.manual_seed(seed)
-        cfg = load_agent_config(model, preset, overrides, protocol)
+        cfg = load_agent_config(model, preset, (overrides or {}).get(model), protocol)
         agents[model] = make_agent(model, obs_space, act_space, cfg)
     shapes = {(a.cfg.batch_size, a.cfg.batch_length) for a in agents.values()}
     if len(shapes) != 1:
@@ -270,12 +270,13 @@ def train_world_models(
     out: Path,
     schedule: Schedule,
     seed: int,
-    agent_overrides: dict[str, Any] | None = None,
+    agent_overrides: dict[str, dict[str, Any]] | None = None,
     protocol: Protocol | None = None,
 ) -> Trained:
     """Trains FOCUS's and Dreamer's world models on identical batches of `data.train_dir`
     for `schedule.updates`, scoring both on the held-out split every `eval_every` (rows of
-    metrics.csv; the baselines once, first) and logging train_<model>.csv. With
+    metrics.csv; the baselines once, first) and logging train_<model>.csv.
+    `agent_overrides` are each model's (by name), over the protocol's. With
     `checkpoint_every`, resumes from `out/checkpoints` and continues exactly where it was."""
     agents = _build_models(data, schedule.preset, seed, agent_overrides, protocol)
     batch_size, batch_length = agents["focus"].cfg.batch_size, agents["focus"].cfg.batch_length
@@ -371,12 +372,12 @@ def run_probe(
     probe: ProbeConfig,
     seed: int,
     log_every: int,
-    agent_overrides: dict[str, Any] | None = None,
+    agent_overrides: dict[str, dict[str, Any]] | None = None,
     protocol: Protocol | None = None,
 ) -> dict[str, Any]:
     """Trains both world models for `probe.updates`, scoring them every `probe.eval_every`;
     writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last.
-    `agent_overrides` apply to both models' configs (over the protocol's). A rerun starts
+    `agent_overrides` are each model's (by name), over the protocol's. A rerun starts
     over."""
     protocol = protocol or load_protocol()
     manifest_path = data_dir / "dataset.json"
