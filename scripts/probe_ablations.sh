@@ -8,7 +8,7 @@
 #   object_heads  FOCUS's position heads alone (B2); Dreamer as in the text run
 #   camera        the code protocol's robosuite camera (J1) in the recorded data
 #   rgb_only      RGB only in and out, no depth (A4)
-# Two runs side by side, one thread each; about 30 min per run of 3000 updates on 2 cores.
+# Two runs side by side, one thread each; about 40 min per run of 4000 updates on 2 cores.
 # A run with a probe.json is kept: rerunning goes on with the ones not done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +16,7 @@ export PATH="$PWD/.venv/bin:$PATH"
 RESULTS=${RESULTS:-results/evidence/ablations}
 TEXT=${TEXT:-results/evidence/text/probe/rs_stack}
 CODE=${CODE:-results/evidence/code/probe/rs_stack}
-UPDATES=${UPDATES:-3000}
+UPDATES=${UPDATES:-4000}
 finished() {  # RUN...: each a finished probe of scripts/probe_evidence.sh, or an error
     for run in "$@"; do
         if [ ! -f "$run" ]; then
