@@ -114,6 +114,20 @@ def test_run_settings_are_range_checked(override, message):
         load_run_config("ci", override)
 
 
+def test_set_may_add_any_env_key_checked_where_the_env_config_loads():
+    from focus.envs.config import load_env_config
+    from focus.runner.config import load_run_config
+
+    camera = {"lookat": [-0.19, 0.0, 0.86], "distance": 1.26, "azimuth": 180.0, "elevation": -45}
+    config = load_run_config("quick", {"env_overrides": {"camera": camera}})
+    assert load_env_config("rs_lift", config.env_overrides).sim.camera.distance == 1.26
+    ci = load_run_config("ci", {"env_overrides": {"image_size": 32}})
+    assert ci.env_overrides == {"episode_steps": 25, "image_size": 32}  # the budget's kept
+    typo = load_run_config("quick", {"env_overrides": {"camrea": camera}})
+    with pytest.raises(ConfigError, match="unknown config key 'camrea'"):
+        load_env_config("rs_lift", typo.env_overrides)
+
+
 def test_unknown_budget_lists_valid_budgets():
     from focus.runner.config import load_run_config
 

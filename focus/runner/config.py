@@ -14,6 +14,7 @@ from focus.config import (
     build,
     merge,
     read_yaml,
+    union,
 )
 from focus.errors import ConfigError
 from focus.offline.config import OfflineConfig
@@ -97,12 +98,18 @@ def budgets() -> list[str]:
 def load_run_config(
     budget: str, overrides: dict[str, Any] | None = None, protocol: Protocol | None = None
 ) -> RunConfig:
-    """The budget's file, the protocol's `run` overlay over it, then `overrides`."""
+    """The budget's file, the protocol's `run` overlay over it, then `overrides` (whose
+    `env_overrides` may name any env key, not only those the budget sets)."""
     path = BUDGETS_DIR / f"{budget}.yaml"
     if not path.exists():
         raise ConfigError(f"unknown budget '{budget}'; valid budgets: {', '.join(budgets())}")
     protocol = protocol or load_protocol()
-    data = merge(merge(read_yaml(path), protocol.run), overrides or {})
+    overrides = dict(overrides or {})
+    env_overrides = overrides.pop("env_overrides", {})
+    data = merge(merge(read_yaml(path), protocol.run), overrides)
+    # Any env key may be added here: it is checked against config/envs.yaml where the env's
+    # config is loaded, before a stage writes anything.
+    data = union(data, {"env_overrides": env_overrides})
     config = build(RunConfig, data)
     if config.budget != budget:
         raise ConfigError(f"{path}: budget must be '{budget}'")
