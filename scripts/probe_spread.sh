@@ -4,7 +4,6 @@
 # against scripts/probe_evidence.sh's text run (one thread, this CPU's own kernels):
 #   blas_data     the probe data recorded with OpenBLAS's Prescott (SSE3) kernels, not the
 #                 CPU's own: numpy's inv/pinv/dot in robosuite's OSC controller round otherwise
-#   lp_sse_data   the data rendered with llvmpipe's 128-bit vectors, not the CPU's widest
 #   threads2      the models trained with 2 threads instead of 1
 #   aten_default  the models trained with PyTorch's unvectorised CPU kernels
 # A run with a probe.json (a dataset with a dataset.json) is kept: rerunning goes on.
@@ -40,16 +39,14 @@ train() {  # NAME DATA VAR=VALUE...: both models trained under those environment
 (
     record blas_data OPENBLAS_CORETYPE=Prescott
     train blas_data "$RESULTS/blas_data/data" OMP_NUM_THREADS=1
-    train threads2 "$TEXT/data" OMP_NUM_THREADS=2
 ) &
 first=$!
 (
-    record lp_sse_data LP_NATIVE_VECTOR_WIDTH=128
-    train lp_sse_data "$RESULTS/lp_sse_data/data" OMP_NUM_THREADS=1
+    train threads2 "$TEXT/data" OMP_NUM_THREADS=2
     train aten_default "$TEXT/data" OMP_NUM_THREADS=1 ATEN_CPU_CAPABILITY=default
 ) &
 wait "$first"
 wait $!
 focus probe-compare --updates 1000 --window 500 --out docs/evidence/spread --run text="$TEXT" \
-    --run blas_data="$RESULTS/blas_data" --run lp_sse_data="$RESULTS/lp_sse_data" \
-    --run threads2="$RESULTS/threads2" --run aten_default="$RESULTS/aten_default"
+    --run blas_data="$RESULTS/blas_data" --run threads2="$RESULTS/threads2" \
+    --run aten_default="$RESULTS/aten_default"

@@ -23,6 +23,7 @@ SCORES = [
     ("pos_moved_focus", "focus", "moved", "pos_error_cm"),
     ("pos_moved_dreamer", "dreamer", "moved", "pos_error_cm"),
 ]
+SHOWN_DIFFERENCES = 6  # a run differing in more (a protocol) is described by its first ones
 
 
 def load_runs(runs: dict[str, Path]) -> pd.DataFrame:
@@ -93,7 +94,7 @@ def differences(runs: dict[str, Path]) -> dict[str, str]:
     described = {}
     for label, own in settings.items():
         if own is None or first is None:
-            described[label] = "(not finished)"
+            described[label] = "(no probe.json: settings not recorded)"
             continue
         changed: dict[str, list[str]] = {}  # "key=value" -> where (env, focus, dreamer)
         for where, values in own.items():
@@ -101,6 +102,9 @@ def differences(runs: dict[str, Path]) -> dict[str, str]:
                 if first[where].get(key) != value:
                     changed.setdefault(f"{key}={value}", []).append(where)
         items = [f"{'+'.join(wheres)}: {item}" for item, wheres in changed.items()]
+        if len(items) > SHOWN_DIFFERENCES:
+            rest = len(items) - SHOWN_DIFFERENCES
+            items = [*items[:SHOWN_DIFFERENCES], f"and {rest} more (the runs' probe.json)"]
         described[label] = "; ".join(items) or "—"
     return described
 
