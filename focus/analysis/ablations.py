@@ -18,6 +18,7 @@ from focus.errors import FocusError
 # (column, model, split, metric): posterior scores of the comparison.
 SCORES = [
     ("iou_moved", "focus", "moved", "iou"),
+    ("iou_all", "focus", "all", "iou"),
     ("rgb_moved_focus", "focus", "moved", "rgb_mse"),
     ("rgb_moved_dreamer", "dreamer", "moved", "rgb_mse"),
     ("pos_moved_focus", "focus", "moved", "pos_error_cm"),
@@ -46,9 +47,10 @@ def compare(metrics: pd.DataFrame, updates: int, window: int) -> pd.DataFrame:
         reached = int(part["updates"].max())
         if reached < updates:
             raise FocusError(f"run '{run}' reached {reached} updates, not {updates}")
-        prior = part[(part["model"] == "static_prior") & (part["split"] == "moved")]
         row = {"run": run, "object": obj, "updates": updates}
-        row["prior_iou_moved"] = _value(prior[prior["metric"] == "iou"])
+        prior = part[(part["model"] == "static_prior") & (part["metric"] == "iou")]
+        for split in ("moved", "all"):
+            row[f"prior_iou_{split}"] = _value(prior[prior["split"] == split])
         recent = part[(part["updates"] >= updates - window) & (part["updates"] <= updates)]
         row["evaluations"] = int(recent.loc[recent["mode"] == "posterior", "updates"].nunique())
         for column, model, split, metric in SCORES:
@@ -125,14 +127,15 @@ def markdown(table: pd.DataFrame, descriptions: dict[str, str], window: int) -> 
         f"Posterior scores on moved held-out frames at {updates} updates; in parentheses, the "
         f"mean over the evaluations from {updates - window} to {updates} updates.",
         "",
-        "| run | what differs | object | IoU moved: FOCUS / prior | RGB MSE moved: FOCUS / "
-        "Dreamer | position error moved (cm): FOCUS / Dreamer |",
-        "|---|---|---|---|---|---|",
+        "| run | what differs | object | IoU moved: FOCUS / prior | IoU all: FOCUS / prior | "
+        "RGB MSE moved: FOCUS / Dreamer | position error moved (cm): FOCUS / Dreamer |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in table.itertuples():
         lines.append(
             f"| {r.run} | {descriptions.get(r.run, '')} | {r.object} | "
             f"{_f(r.iou_moved, 3)} ({_f(r.iou_moved_mean, 3)}) / {_f(r.prior_iou_moved, 3)} | "
+            f"{_f(r.iou_all, 3)} ({_f(r.iou_all_mean, 3)}) / {_f(r.prior_iou_all, 3)} | "
             f"{_f(r.rgb_moved_focus, 4)} ({_f(r.rgb_moved_focus_mean, 4)}) / "
             f"{_f(r.rgb_moved_dreamer, 4)} ({_f(r.rgb_moved_dreamer_mean, 4)}) | "
             f"{_f(r.pos_moved_focus, 2)} / {_f(r.pos_moved_dreamer, 2)} |"

@@ -168,8 +168,9 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
         "",
         "Not in the paper: FOCUS and Dreamer world models trained on identical batches of "
         "scripted interaction episodes, scored on held-out episodes against baselines that "
-        "ignore motion. Longer runs of both protocols, with what they show: "
-        "docs/evidence/README.md in the repository.",
+        "ignore motion. Longer runs of both protocols, ablations of their differences and "
+        "how far another machine moves the numbers: docs/evidence/README.md in the "
+        "repository.",
         "",
         *inputs.probe,
         "",
