@@ -222,7 +222,7 @@ def _probe_summary(args: argparse.Namespace) -> None:
 
 
 def _probe_compare(args: argparse.Namespace) -> None:
-    from focus.analysis.ablations import write_comparison
+    from focus.analysis.compare import write_comparison
 
     runs = {}
     for pair in args.runs:
@@ -360,7 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     summary.add_argument("--out", required=True)
     summary.set_defaults(run=_probe_summary)
 
-    compare = sub.add_parser("probe-compare", help="probe runs side by side (ablations)")
+    compare = sub.add_parser("probe-compare", help="probe runs side by side at one update count")
     compare.add_argument(
         "--run",
         action="append",

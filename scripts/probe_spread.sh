@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates docs/evidence/spread/: how far the probe's numbers move when only the machine's
-# arithmetic changes (issue 24 item 5). rs_lift under `text`, the evidence recipe, 1000 updates,
-# against scripts/probe_evidence.sh's text run (one thread, this CPU's own kernels):
+# arithmetic changes (issue 24 item 5). First, this machine's docs/evidence (the text run of
+# scripts/probe_evidence.sh, run that first) beside the one shipped at 803221c, made on another
+# machine (spread/machines/). Then rs_lift under `text`, the evidence recipe, 1000 updates,
+# against that text run (one thread, this CPU's own kernels):
 #   blas_data     the probe data recorded with OpenBLAS's Prescott (SSE3) kernels, not the
 #                 CPU's own: numpy's inv/pinv/dot in robosuite's OSC controller round otherwise
 #   threads2      the models trained with 2 threads instead of 1
@@ -16,7 +18,10 @@ if [ ! -f "$TEXT/probe.json" ]; then
     echo "no $TEXT/probe.json: run scripts/probe_evidence.sh first" >&2
     exit 1
 fi
-mkdir -p "$RESULTS"
+mkdir -p "$RESULTS/803221c"
+git show 803221c:docs/evidence/metrics.csv > "$RESULTS/803221c/metrics.csv"
+focus probe-compare --updates 5000 --window 1000 --out docs/evidence/spread/machines \
+    --run here=docs/evidence --run 803221c="$RESULTS/803221c"
 SEARCH=(--env rs_lift --budget quick --protocol text --set probe.train_episodes=42
     --set probe.updates=1000 --set probe.eval_every=500)
 

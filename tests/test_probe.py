@@ -118,7 +118,7 @@ def _probe_run(folder, ious, env_config, focus_cfg):
 
 
 def test_probe_comparison_scores_at_an_update_its_window_mean_and_what_differs(tmp_path):
-    from focus.analysis.ablations import write_comparison
+    from focus.analysis.compare import write_comparison
     from focus.errors import FocusError
 
     env = {"sim": {"camera": {"distance": 0.75}}}
@@ -135,7 +135,7 @@ def test_probe_comparison_scores_at_an_update_its_window_mean_and_what_differs(t
     path = write_comparison(runs, updates=4, window=1, out=tmp_path / "out")
     import pandas as pd
 
-    table = pd.read_csv(tmp_path / "out" / "ablations.csv").set_index("run")
+    table = pd.read_csv(tmp_path / "out" / "compare.csv").set_index("run")
     assert table["iou_moved"].tolist() == [0.3, 0.6, 0.3]  # at 4, not ref's last (5)
     assert table["iou_moved_mean"].tolist() == pytest.approx([0.35, 0.4, 0.3])  # 3 and 4
     assert table.loc["ref", "evaluations"] == 2 and table.loc["ref", "prior_iou_moved"] == 0.1

@@ -1,5 +1,5 @@
-"""Probe runs side by side (docs/evidence/ablations/): one row per (run, object) at a common
-update count, from each run's tidy metrics.csv (no torch needed here).
+"""Probe runs side by side (docs/evidence/ablations/ and spread/): one row per (run, object)
+at a common update count, from each run's tidy metrics.csv (no torch needed here).
 
 Each score is taken at `updates` and, because one evaluation of a few hundred moved frames is
 noisy (rs_stack's cubeA moved IoU went 0.24 -> 0.19 between two evaluations of one run), also
@@ -174,7 +174,7 @@ def write_curves(metrics: pd.DataFrame, updates: int, path: Path) -> None:
 
 
 def write_comparison(runs: dict[str, Path], updates: int, window: int, out: Path) -> Path:
-    """`out/ablations.md`, `out/ablations.csv` (the table), `out/metrics.csv` (every score,
+    """`out/compare.md`, `out/compare.csv` (the table), `out/metrics.csv` (every score,
     with its run) and `out/curves.png`; returns the markdown's path. The first run is the
     one the others are described against."""
     metrics = load_runs(runs)
@@ -182,12 +182,12 @@ def write_comparison(runs: dict[str, Path], updates: int, window: int, out: Path
     descriptions = differences(runs)
     out.mkdir(parents=True, exist_ok=True)
     metrics.to_csv(out / "metrics.csv", index=False)
-    table.to_csv(out / "ablations.csv", index=False)
+    table.to_csv(out / "compare.csv", index=False)
     write_curves(metrics, updates, out / "curves.png")
     (out / "runs.json").write_text(
         json.dumps({label: str(folder) for label, folder in runs.items()}, indent=2) + "\n"
     )
-    path = out / "ablations.md"
+    path = out / "compare.md"
     lines = markdown(table, descriptions, window)
     path.write_text("# Probe runs compared\n\n" + "\n".join(lines) + "\n")
     return path
