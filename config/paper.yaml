@@ -3,6 +3,11 @@
 # here changes only the keys it names, a list replaces the whole list), so it holds only what
 # differs. Every env runs, so none keeps a note (`env_notes`, Snakefile).
 budget: paper                  # run settings: config/budgets/paper.yaml
+# Both readings of the paper (docs/evidence/README.md, "Which protocol the paper config runs"):
+# at the budgets a CPU affords neither reproduces the world-model claim and the two differ by
+# no more than a regeneration on another machine moves the numbers, so the full-scale run is
+# the experiment that tells them apart. Twice the jobs of one (394, not 202).
+protocols: [text, code]
 scale: >-
   PAPER SCALE: 2M exploration frames, 100k adaptation frames, 3 seeds, paper-size agents.
 envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]

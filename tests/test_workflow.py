@@ -50,20 +50,21 @@ def test_paper_config_plans_every_job(tmp_path):
     empty = ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]  # no earlier results
     plan = _snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout
     counts = _job_counts(plan)
+    protocols = 2  # text and code, side by side; the env check is shared
     assert counts == {
         "envcheck": 5,
-        "explore": 5 * (4 + 1) * 3,  # the four agents and the random control
-        "adapt": 7 * 4 * 3,  # seven sparse tasks
-        "dense": 3 * 2 * 3,  # Lift, Stack, Turn Faucet x FOCUS, Dreamer x seeds
-        "probe_data": 5,
-        "probe": 5,
-        "recon": 5,
+        "explore": protocols * 5 * (4 + 1) * 3,  # the four agents and the random control
+        "adapt": protocols * 7 * 4 * 3,  # seven sparse tasks
+        "dense": protocols * 3 * 2 * 3,  # Lift, Stack, Turn Faucet x FOCUS, Dreamer x seeds
+        "probe_data": protocols * 5,
+        "probe": protocols * 5,
+        "recon": protocols * 5,
         "scope": 1,
         "aggregate": 1,
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 202,
+        "total": 394,
     }
 
     # The control's jobs simulate only: no GPU, unlike the agents'.
