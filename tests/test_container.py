@@ -154,8 +154,9 @@ def _dry_run(bin_dir: Path, *args: str) -> subprocess.CompletedProcess:
 def test_slurm_profile_plans_the_paper_run(orchestrator):
     result = _dry_run(orchestrator, "--profile", "workflow/profiles/slurm")
     assert result.returncode == 0, result.stderr[-3000:]
-    assert re.search(r"^explore\s+75$", result.stdout, re.MULTILINE), result.stdout[-2000:]
-    assert re.search(r"^adapt\s+84$", result.stdout, re.MULTILINE)
+    # both protocols (config/paper.yaml): 2 x (5 envs x 5 agents x 3 seeds; 7 tasks x 4 x 3)
+    assert re.search(r"^explore\s+150$", result.stdout, re.MULTILINE), result.stdout[-2000:]
+    assert re.search(r"^adapt\s+168$", result.stdout, re.MULTILINE)
 
 
 def test_apptainer_dry_run_where_apptainer_exists():
