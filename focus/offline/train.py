@@ -74,6 +74,7 @@ def run_offline(
             "camera_model and depth: true"
         )
     fingerprint = {"config": config_digest(resolved), "code": provenance.code_digest(patterns=CODE)}
+    code = provenance.code()  # at the start: the commit may move during a long run
     with RunDirectory(out) as run_dir:
         if run_dir.claim(fingerprint) == "finished":
             return run_dir.summary()
@@ -103,7 +104,7 @@ def run_offline(
             "resumed_at_update": trained.resumed_at,
             "seconds_per_update": trained.seconds_per_update,
             "agent_configs": trained.configs,
-            "provenance": provenance.code(),
+            "provenance": code,
         }
         run_dir.write_summary(summary)
     return summary

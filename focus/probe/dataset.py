@@ -139,6 +139,7 @@ def record_dataset(
     env_name: str, probe: ProbeConfig, out: Path, seed: int, env_overrides: Mapping[str, Any]
 ) -> dict[str, Any]:
     """Records both splits under `out/<split>/` and writes `out/dataset.json` last."""
+    code = provenance.code()  # at the start: the commit may move during a long recording
     env = make_env(env_name, **{**env_overrides, "episode_steps": probe.episode_steps})
     try:
         objects = len(env.object_names)
@@ -163,7 +164,7 @@ def record_dataset(
             "probe": to_dict(probe),
             "env_config": to_dict(env.config),
             "episodes": episodes,
-            "provenance": provenance.code(),
+            "provenance": code,
         }
     finally:
         env.close()

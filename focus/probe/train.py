@@ -380,6 +380,7 @@ def run_probe(
     `agent_overrides` are each model's (by name), over the protocol's. A rerun starts
     over."""
     protocol = protocol or load_protocol()
+    code = provenance.code()  # at the start: the commit may move during a long run
     manifest_path = data_dir / "dataset.json"
     if not manifest_path.exists():
         raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
@@ -420,7 +421,7 @@ def run_probe(
         "probe": to_dict(probe),
         "agent_configs": trained.configs,
         "dataset": str(data_dir),
-        "provenance": provenance.code(),
+        "provenance": code,
     }
     (out / "probe.json").write_text(json.dumps(summary, indent=2))
     return summary
