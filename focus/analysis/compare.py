@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from focus.analysis.probe import cell
 from focus.errors import FocusError
 
 # (column, model, split, metric): posterior scores of the comparison.
@@ -39,7 +40,7 @@ def load_runs(runs: dict[str, Path]) -> pd.DataFrame:
 
 
 def compare(metrics: pd.DataFrame, updates: int, window: int) -> pd.DataFrame:
-    """One row per (run, object): the static prior's moved IoU and each SCORE at `updates`
+    """One row per (run, object): the static prior's IoU (moved, all) and each SCORE at `updates`
     (`<column>`) and averaged over the evaluations in [updates - window, updates]
     (`<column>_mean`); a run not yet at `updates` is an error."""
     rows = []
@@ -115,10 +116,6 @@ def _value(cells: pd.DataFrame) -> float | None:
     return float(cells["value"].iloc[0]) if not cells.empty else None
 
 
-def _f(value: float | None, digits: int) -> str:
-    return "—" if value is None or pd.isna(value) else f"{value:.{digits}f}"
-
-
 def markdown(table: pd.DataFrame, descriptions: dict[str, str], window: int) -> list[str]:
     """The comparison as a markdown table: each score at the update count, then (in
     parentheses) its mean over the evaluations from `updates - window` on."""
@@ -134,11 +131,11 @@ def markdown(table: pd.DataFrame, descriptions: dict[str, str], window: int) -> 
     for r in table.itertuples():
         lines.append(
             f"| {r.run} | {descriptions.get(r.run, '')} | {r.object} | "
-            f"{_f(r.iou_moved, 3)} ({_f(r.iou_moved_mean, 3)}) / {_f(r.prior_iou_moved, 3)} | "
-            f"{_f(r.iou_all, 3)} ({_f(r.iou_all_mean, 3)}) / {_f(r.prior_iou_all, 3)} | "
-            f"{_f(r.rgb_moved_focus, 4)} ({_f(r.rgb_moved_focus_mean, 4)}) / "
-            f"{_f(r.rgb_moved_dreamer, 4)} ({_f(r.rgb_moved_dreamer_mean, 4)}) | "
-            f"{_f(r.pos_moved_focus, 2)} / {_f(r.pos_moved_dreamer, 2)} |"
+            f"{cell(r.iou_moved)} ({cell(r.iou_moved_mean)}) / {cell(r.prior_iou_moved)} | "
+            f"{cell(r.iou_all)} ({cell(r.iou_all_mean)}) / {cell(r.prior_iou_all)} | "
+            f"{cell(r.rgb_moved_focus, 4)} ({cell(r.rgb_moved_focus_mean, 4)}) / "
+            f"{cell(r.rgb_moved_dreamer, 4)} ({cell(r.rgb_moved_dreamer_mean, 4)}) | "
+            f"{cell(r.pos_moved_focus, 2)} / {cell(r.pos_moved_dreamer, 2)} |"
         )
     return lines
 

@@ -145,7 +145,8 @@ def probe_table(metrics: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _f(value: float, digits: int = 3) -> str:
+def cell(value: float | None, digits: int = 3) -> str:
+    """A score for a table: `digits` decimals, — where none."""
     return "—" if pd.isna(value) else f"{value:.{digits}f}"
 
 
@@ -180,16 +181,16 @@ def markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
     ]
     for r in table.itertuples():
         lines.append(
-            f"| {r.env} | {r.object} | {r.moved_frames} | {_f(r.iou_moved)} "
-            f"({_f(r.iou_moved_open_loop)}) / {_f(r.prior_iou_moved)} | {_f(r.iou_all)} / "
-            f"{_f(r.prior_iou_all)} | {_f(r.rgb_moved_focus, 4)} / "
-            f"{_f(r.rgb_moved_focus_slot, 4)} / {_f(r.rgb_moved_dreamer, 4)} / "
-            f"{_f(r.rgb_moved_mean_image, 4)} | {_f(r.depth_moved_focus, 4)} / "
-            f"{_f(r.depth_moved_dreamer, 4)} / {_f(r.depth_moved_mean_image, 4)} | "
-            f"{_f(r.rgb_moved_focus_open_loop, 4)} / {_f(r.rgb_moved_dreamer_open_loop, 4)} | "
+            f"| {r.env} | {r.object} | {r.moved_frames} | {cell(r.iou_moved)} "
+            f"({cell(r.iou_moved_open_loop)}) / {cell(r.prior_iou_moved)} | {cell(r.iou_all)} / "
+            f"{cell(r.prior_iou_all)} | {cell(r.rgb_moved_focus, 4)} / "
+            f"{cell(r.rgb_moved_focus_slot, 4)} / {cell(r.rgb_moved_dreamer, 4)} / "
+            f"{cell(r.rgb_moved_mean_image, 4)} | {cell(r.depth_moved_focus, 4)} / "
+            f"{cell(r.depth_moved_dreamer, 4)} / {cell(r.depth_moved_mean_image, 4)} | "
+            f"{cell(r.rgb_moved_focus_open_loop, 4)} / {cell(r.rgb_moved_dreamer_open_loop, 4)} | "
             f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} | "
-            f"{_f(r.pos_moved_focus, 2)} / {_f(r.pos_moved_dreamer, 2)} / "
-            f"{_f(r.pos_moved_mean, 2)} |"
+            f"{cell(r.pos_moved_focus, 2)} / {cell(r.pos_moved_dreamer, 2)} / "
+            f"{cell(r.pos_moved_mean, 2)} |"
         )
     return lines
 
@@ -212,9 +213,9 @@ def offline_markdown(table: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
     ]
     for r in table.itertuples():
         lines.append(
-            f"| {r.env} | {r.object} | {r.moved_frames} | {_f(r.iou_moved)} / "
-            f"{_f(r.prior_iou_moved)} | {_f(r.rgb_moved_focus, 4)} / "
-            f"{_f(r.rgb_moved_dreamer, 4)} / {_f(r.rgb_moved_mean_image, 4)} | "
+            f"| {r.env} | {r.object} | {r.moved_frames} | {cell(r.iou_moved)} / "
+            f"{cell(r.prior_iou_moved)} | {cell(r.rgb_moved_focus, 4)} / "
+            f"{cell(r.rgb_moved_dreamer, 4)} / {cell(r.rgb_moved_mean_image, 4)} | "
             f"{_verdict(r.masks_follow)} | {_verdict(r.focus_beats_dreamer_rgb)} |"
         )
     return lines
