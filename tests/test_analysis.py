@@ -266,6 +266,46 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     assert "|  | Dreamer | +0.050 | +0.100 |" in report
 
 
+def test_focus_against_each_agent_and_the_papers_order(tmp_path):
+    """FOCUS above Dreamer beyond the spread, within it of P2E; one of the two pairs the
+    paper orders on contact is ours too, none of the three on ang_disp (all ours are 0)."""
+    results = tmp_path / "results"
+    contact = {
+        "focus": (0.3, 0.5),
+        "dreamer": (0.1, 0.1),
+        "p2e": (0.45, 0.55),
+        published.CONTROL: (0.0, 0.0),
+    }
+    for agent, values in contact.items():
+        for seed, value in enumerate(values):
+            _run(results, "explore", "rs_lift", agent, seed, [_episode(250, 0, value)])
+    config = pipeline_config("ci.yaml")
+    config.update(envs=["rs_lift"], agents=["focus", "dreamer", "p2e"], seeds=[0, 1])
+    (tmp_path / "scope.yaml").write_text(yaml.safe_dump(config))
+    scope = load_scope(tmp_path / "scope.yaml")
+    out = tmp_path / "reports"
+    stages.run_aggregate(results, scope, out)
+    stages.run_figures(results, scope, out)
+    report = stages.run_report(results, scope, out).read_text()
+    focus = report.split("### FOCUS against each other agent")[1]
+    # contact: 0.4 - 0.1 against 0.1414 + 0; pos_disp doubles both; ang_disp is 0 for all.
+    assert (
+        "| Red cube | Dreamer | +0.300 > 0.141 **above** (paper +0.04) | "
+        "+0.600 > 0.283 **above** (paper +0.15) | +0.000 ≤ 0.000 (paper +1.86) |"
+    ) in focus
+    assert "|  | P2E | -0.100 ≤ 0.212 (paper +0.04) | -0.200 ≤ 0.424 (paper +0.15) |" in focus
+    assert "Random" not in focus.split("### Agents")[0]
+    order = report.split("### Agents in the paper's order?")[1]
+    assert (
+        "| Red cube | contact | P2E > FOCUS > Dreamer | FOCUS > Dreamer = P2E | "
+        "1 of 2, 1 beyond the spread |"
+    ) in order
+    assert (
+        "|  | ang_disp | FOCUS = Dreamer = P2E | FOCUS > P2E > Dreamer | "
+        "0 of 3, 0 beyond the spread |"
+    ) in order
+
+
 def test_latex_escapes_every_special_character():
     from focus.analysis.tables import _latex
 

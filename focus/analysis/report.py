@@ -1,8 +1,8 @@
 """REPORT.md, laid out like the paper with ours beside it: the scale of the run and what it
 leaves out (a sentence each), then one section per protocol (the reading of the paper that
-produced its numbers): Tables 1 and 2 in the paper's layout, each agent against the random
-control, the figures inline with their captions, the world-model probe, the reconstructions
-and the offline world models."""
+produced its numbers): Tables 1 and 2 in the paper's layout, Table 2's claims as verdicts
+(focus.analysis.contrasts), the figures inline with their captions, the world-model probe,
+the reconstructions and the offline world models."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from focus.analysis import published, tables
+from focus.analysis import contrasts, published, tables
 from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
 from focus.protocols import Protocol
@@ -31,56 +31,6 @@ class Inputs:
     probe: list[str]  # the probe's Markdown lines
     offline: list[str]  # the offline world models' Markdown lines
     figures: list[Path]  # the PNGs under figures/
-
-
-def _versus_control(agent: pd.Series, control: pd.Series, seeds: int) -> str:
-    """The agent's mean minus the control's, and whether it exceeds the spread over seeds
-    (`seeds`: the pipeline config's; a cell with fewer says so)."""
-    if agent["status"] == "not applicable":
-        return "-"
-    if agent["status"] != "ok" or control["status"] != "ok":
-        return "n/a"
-    difference = agent["mean"] - control["mean"]
-    if min(agent["seeds"], control["seeds"]) < 2:
-        return f"{difference:+.3f}" + (" (one seed)" if seeds > 1 else "")
-    spread = agent["std"] + control["std"]
-    if difference > spread:
-        return f"{difference:+.3f} > {spread:.3f} **above**"
-    return f"{difference:+.3f} ≤ {spread:.3f}"
-
-
-def _against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
-    lines = ["", "### Against the random control", ""]
-    if published.CONTROL not in scope.controls:
-        return [*lines, "No random control in this pipeline config."]
-    agents = [a for a in published.AGENTS if a in scope.agents]
-    spread = (
-        "no spread to compare with: one seed, so no verdict"
-        if len(scope.seeds) < 2
-        else "the spread it must exceed to be **above** (the two standard deviations added)"
-    )
-    lines += [
-        "Each agent's mean minus the control's (Table 2's metrics, same envs, seeds and "
-        f"budget), and {spread}.",
-        "",
-        "| env | agent | " + " | ".join(published.TABLE2_METRICS) + " |",
-        "|---|---|" + "---|" * len(published.TABLE2_METRICS),
-    ]
-    cells = table2.set_index(["env", "agent", "metric"])
-    for env in (e for e in published.TABLE2_ENVS if e in scope.envs):
-        for k, agent in enumerate(agents):
-            verdicts = [
-                _versus_control(
-                    cells.loc[(env, agent, m)],
-                    cells.loc[(env, published.CONTROL, m)],
-                    len(scope.seeds),
-                )
-                for m in published.TABLE2_METRICS
-            ]
-            label = published.TABLE2_ENVS[env] if k == 0 else ""
-            agent_label = published.AGENT_LABELS[agent]
-            lines.append(f"| {label} | {agent_label} | {' | '.join(verdicts)} |")
-    return lines
 
 
 def _frames(runs: pd.DataFrame, stage: str) -> str:
@@ -159,7 +109,7 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
         "",
         tables.markdown(tables.table2_layout(inputs.table2, scope)).rstrip(),
     ]
-    lines += _against_control(scope, inputs.table2)
+    lines += contrasts.lines(scope, inputs.table2)
     lines += ["", f"### Figures ({name})", ""]
     for stem in ("exploration_over_time", "adaptation", "dense_tasks"):
         lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
