@@ -2,8 +2,12 @@
 # Runs (or resumes) the exploration study of config/study.yaml: rs_lift, 30k frames, the four
 # agents and the random control, two seeds, both protocols; about two hours per protocol on
 # 2 cores. Every run checkpoints every 2,000 frames: stopped or killed, the same command goes
-# on from there. Results in results/study/, tables and figures in reports/study/.
+# on from there. Results in results/study/, the report with its tables, figures and data in
+# reports/study/, which is then copied to docs/evidence/study/.
+# Arguments go to snakemake (e.g. --config 'protocols=[text]' for one protocol's report).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$PWD/.venv/bin:$PATH"
 snakemake --cores "${CORES:-all}" --configfile config/study.yaml --rerun-incomplete "$@"
+rm -rf docs/evidence/study
+cp -r reports/study docs/evidence/study

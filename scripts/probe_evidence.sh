@@ -12,6 +12,7 @@ RESULTS=${RESULTS:-results/evidence/$PROTOCOL}
 mkdir -p "$RESULTS"
 SEARCH=(--protocol "$PROTOCOL" --set probe.train_episodes=42 --set probe.updates=5000
     --set probe.eval_every=500)
+pids=()
 for env in rs_lift rs_stack; do
     (
         export OMP_NUM_THREADS=1
@@ -19,6 +20,9 @@ for env in rs_lift rs_stack; do
         focus probe --env "$env" --budget quick "${SEARCH[@]}" \
             --data "$RESULTS/probe/$env/data" --out "$RESULTS/probe/$env"
     ) > "$RESULTS.$env.log" 2>&1 &
+    pids+=($!)
 done
-wait
+for pid in "${pids[@]}"; do  # a failed env stops the script (its log says why)
+    wait "$pid"
+done
 focus probe-summary --results "$RESULTS" --out "$OUT"
