@@ -252,7 +252,7 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     assert "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |" in report
     assert "| Random (our control) | 0.00 ± 0.00 (—) |" in report
     assert "| Red cube | FOCUS | +0.100 > 0.071 **above** | +0.200 > 0.141 **above** |" in report
-    assert "|  | Dreamer | +0.050 ≤ 0.141 | +0.100 ≤ 0.283 |" in report
+    assert "|  | Dreamer | +0.050, within ±0.141 | +0.100, within ±0.283 |" in report
     # One seed each: no spread to compare.
     one = tmp_path / "one_seed"
     for agent, values in contact.items():
@@ -267,13 +267,14 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
 
 
 def test_focus_against_each_agent_and_the_papers_order(tmp_path):
-    """FOCUS above Dreamer beyond the spread, within it of P2E; one of the two pairs the
-    paper orders on contact is ours too, none of the three on ang_disp (all ours are 0)."""
+    """FOCUS above Dreamer and below P2E beyond the spread; of the two pairs the paper orders
+    on contact ours keep one and reverse the other, neither of the three on ang_disp (all
+    ours are 0)."""
     results = tmp_path / "results"
     contact = {
         "focus": (0.3, 0.5),
         "dreamer": (0.1, 0.1),
-        "p2e": (0.45, 0.55),
+        "p2e": (0.75, 0.85),
         published.CONTROL: (0.0, 0.0),
     }
     for agent, values in contact.items():
@@ -287,22 +288,26 @@ def test_focus_against_each_agent_and_the_papers_order(tmp_path):
     stages.run_aggregate(results, scope, out)
     stages.run_figures(results, scope, out)
     report = stages.run_report(results, scope, out).read_text()
-    focus = report.split("### FOCUS against each other agent")[1]
+    focus = report.split("### FOCUS against each other agent")[1].split("### Agents")[0]
     # contact: 0.4 - 0.1 against 0.1414 + 0; pos_disp doubles both; ang_disp is 0 for all.
     assert (
         "| Red cube | Dreamer | +0.300 > 0.141 **above** (paper +0.04) | "
-        "+0.600 > 0.283 **above** (paper +0.15) | +0.000 ≤ 0.000 (paper +1.86) |"
+        "+0.600 > 0.283 **above** (paper +0.15) | +0.000, within ±0.000 (paper +1.86) |"
     ) in focus
-    assert "|  | P2E | -0.100 ≤ 0.212 (paper +0.04) | -0.200 ≤ 0.424 (paper +0.15) |" in focus
-    assert "Random" not in focus.split("### Agents")[0]
+    # 0.4 - 0.8 against 0.1414 + 0.0707.
+    assert (
+        "|  | P2E | -0.400 < -0.212 **below** (paper +0.04) | "
+        "-0.800 < -0.424 **below** (paper +0.15) |"
+    ) in focus
+    assert "Random" not in focus
     order = report.split("### Agents in the paper's order?")[1]
     assert (
         "| Red cube | contact | P2E > FOCUS > Dreamer | FOCUS > Dreamer = P2E | "
-        "1 of 2, 1 beyond the spread |"
+        "1 of 2 as in the paper (1 beyond the spread), 1 reversed (1 beyond the spread) |"
     ) in order
     assert (
         "|  | ang_disp | FOCUS = Dreamer = P2E | FOCUS > P2E > Dreamer | "
-        "0 of 3, 0 beyond the spread |"
+        "0 of 3 as in the paper (0 beyond the spread), 0 reversed (0 beyond the spread) |"
     ) in order
 
 

@@ -6,31 +6,52 @@ seeds: the two rows' standard deviations added."""
 from __future__ import annotations
 
 import itertools
+import math
 
 import pandas as pd
 
-from focus.analysis import published
+from focus.analysis import published, tables
 from focus.analysis.scope import Scope
 
 FOCUS = "focus"
+# Means closer than this are equal: what is left of summing equal per-episode values.
+_EQUAL = 1e-9
 
 
-def versus(row: pd.Series, other: pd.Series, seeds: int) -> str:
+def _known(row: pd.Series) -> bool:
+    return row["status"] == "ok" and not math.isnan(row["mean"])
+
+
+def _beyond(row: pd.Series, other: pd.Series) -> bool | None:
+    """Whether the two means differ by more than the spread; None with fewer than 2 seeds."""
+    if min(row["seeds"], other["seeds"]) < 2:
+        return None
+    return abs(row["mean"] - other["mean"]) > row["std"] + other["std"]
+
+
+def versus(row: pd.Series, other: pd.Series, seeds: int, paper: str = "") -> str:
     """`row`'s mean minus `other`'s, and whether it is **above** or **below** by more than the
-    spread (`seeds`: the pipeline config's; a cell with fewer says so)."""
+    spread (`seeds`: the pipeline config's; a cell with fewer says so); `paper`, the paper's
+    difference, goes in the parentheses."""
     if row["status"] == "not applicable":
         return "-"
-    if row["status"] != "ok" or other["status"] != "ok":
+    if not (_known(row) and _known(other)):
         return "n/a"
     difference = row["mean"] - other["mean"]
-    if min(row["seeds"], other["seeds"]) < 2:
-        return f"{difference:+.3f}" + (" (one seed)" if seeds > 1 else "")
     spread = row["std"] + other["std"]
-    if difference > spread:
-        return f"{difference:+.3f} > {spread:.3f} **above**"
-    if difference < -spread:
-        return f"{difference:+.3f} < -{spread:.3f} **below**"
-    return f"{difference:+.3f} ≤ {spread:.3f}"
+    notes = []
+    if _beyond(row, other) is None:
+        text = f"{difference:+.3f}"
+        if seeds > 1:
+            notes.append("one seed")
+    elif difference > spread:
+        text = f"{difference:+.3f} > {spread:.3f} **above**"
+    elif difference < -spread:
+        text = f"{difference:+.3f} < -{spread:.3f} **below**"
+    else:
+        text = f"{difference:+.3f}, within ±{spread:.3f}"
+    notes += [paper] if paper else []
+    return text + (f" ({'; '.join(notes)})" if notes else "")
 
 
 def _spread_sentence(scope: Scope, what: str) -> str:
@@ -46,8 +67,9 @@ def _header(first: str) -> list[str]:
     ]
 
 
-def _envs(scope: Scope) -> list[str]:
-    return [e for e in published.TABLE2_ENVS if e in scope.envs]
+def _label(env: str, first: bool) -> str:
+    """The env's name on its block's first row only, as in the paper's layout."""
+    return published.TABLE2_ENVS[env] if first else ""
 
 
 def against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
@@ -57,13 +79,13 @@ def against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
         return [*lines, "No random control in this pipeline config."]
     lines += [
         "Each agent's mean minus the control's (Table 2's metrics, same envs, seeds and "
-        f"budget), and {_spread_sentence(scope, '**above**')}.",
+        f"budget), and {_spread_sentence(scope, '**above** or **below**')}.",
         "",
         *_header("agent"),
     ]
     cells = table2.set_index(["env", "agent", "metric"])
     agents = [a for a in published.AGENTS if a in scope.agents]
-    for env in _envs(scope):
+    for env in tables.envs_run(scope):
         for k, agent in enumerate(agents):
             verdicts = [
                 versus(
@@ -73,14 +95,9 @@ def against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
                 )
                 for m in published.TABLE2_METRICS
             ]
-            label = published.TABLE2_ENVS[env] if k == 0 else ""
-            lines.append(f"| {label} | {published.AGENT_LABELS[agent]} | {' | '.join(verdicts)} |")
+            agent_label = published.AGENT_LABELS[agent]
+            lines.append(f"| {_label(env, k == 0)} | {agent_label} | {' | '.join(verdicts)} |")
     return lines
-
-
-def _paper_difference(env: str, other: str, metric: str) -> str:
-    gap = published.table2(env, FOCUS, metric) - published.table2(env, other, metric)
-    return f" (paper {gap:+.2f})"
 
 
 def focus_against_agents(scope: Scope, table2: pd.DataFrame) -> list[str]:
@@ -92,26 +109,22 @@ def focus_against_agents(scope: Scope, table2: pd.DataFrame) -> list[str]:
         "",
         "### FOCUS against each other agent",
         "",
-        "FOCUS's mean minus the other agent's (against the control: the table above), and "
-        f"{_spread_sentence(scope, '**above** or **below**')}; in parentheses the paper's "
-        "FOCUS minus the paper's agent (Table 2 rounds to two decimals).",
+        "FOCUS's mean minus the other agent's (FOCUS against the control: the previous "
+        f"table), and {_spread_sentence(scope, '**above** or **below**')}; in parentheses the "
+        "paper's FOCUS minus the paper's agent (Table 2 rounds to two decimals).",
         "",
         *_header("against"),
     ]
     cells = table2.set_index(["env", "agent", "metric"])
-    for env in _envs(scope):
+    for env in tables.envs_run(scope):
         for k, other in enumerate(others):
             verdicts = []
             for metric in published.TABLE2_METRICS:
-                verdict = versus(
-                    cells.loc[(env, FOCUS, metric)],
-                    cells.loc[(env, other, metric)],
-                    len(scope.seeds),
-                )
-                paper = _paper_difference(env, other, metric) if verdict != "-" else ""
-                verdicts.append(verdict + paper)
-            label = published.TABLE2_ENVS[env] if k == 0 else ""
-            lines.append(f"| {label} | {published.AGENT_LABELS[other]} | {' | '.join(verdicts)} |")
+                gap = published.table2(env, FOCUS, metric) - published.table2(env, other, metric)
+                row, against = cells.loc[(env, FOCUS, metric)], cells.loc[(env, other, metric)]
+                verdicts.append(versus(row, against, len(scope.seeds), f"paper {gap:+.2f}"))
+            other_label = published.AGENT_LABELS[other]
+            lines.append(f"| {_label(env, k == 0)} | {other_label} | {' | '.join(verdicts)} |")
     return lines
 
 
@@ -120,14 +133,44 @@ def _order(values: dict[str, float]) -> str:
     ranked = sorted(values, key=lambda a: -values[a])
     text = published.AGENT_LABELS[ranked[0]]
     for before, agent in itertools.pairwise(ranked):
-        sign = "=" if values[agent] == values[before] else ">"
+        sign = "=" if abs(values[agent] - values[before]) <= _EQUAL else ">"
         text += f" {sign} {published.AGENT_LABELS[agent]}"
     return text
 
 
+def _pairs(env: str, metric: str, ran: list[str], cells: pd.DataFrame) -> str:
+    """Of the pairs the paper gives unequal values, how many ours order the same way and how
+    many the other way, each with how many of them differ by more than the spread."""
+    ordered, counts = 0, {"same": [0, 0], "reversed": [0, 0]}
+    spread_known = True
+    for a, b in itertools.combinations(ran, 2):
+        paper = published.table2(env, a, metric) - published.table2(env, b, metric)
+        if paper == 0:
+            continue
+        ordered += 1
+        row, other = cells.loc[(env, a, metric)], cells.loc[(env, b, metric)]
+        ours = row["mean"] - other["mean"]
+        if abs(ours) <= _EQUAL:
+            continue
+        count = counts["same" if ours * paper > 0 else "reversed"]
+        count[0] += 1
+        beyond = _beyond(row, other)
+        spread_known &= beyond is not None
+        count[1] += bool(beyond)
+    if not ordered:
+        return "the paper's are all equal"
+    (same, same_beyond), (reversed_, reversed_beyond) = counts["same"], counts["reversed"]
+    if not spread_known:
+        return f"{same} of {ordered} as in the paper, {reversed_} reversed (one seed: no spread)"
+    return (
+        f"{same} of {ordered} as in the paper ({same_beyond} beyond the spread), "
+        f"{reversed_} reversed ({reversed_beyond} beyond the spread)"
+    )
+
+
 def order_against_paper(scope: Scope, table2: pd.DataFrame) -> list[str]:
-    """Per env and metric: our agents from highest mean to lowest, the paper's order, and how
-    many of the pairs the paper orders (unequal values) we order the same way."""
+    """Per env and metric: our agents from highest mean to lowest, the paper's order, and the
+    pairs the paper orders (unequal values) that ours order the same way or the other."""
     agents = [a for a in published.AGENTS if a in scope.agents]
     if len(agents) < 2:
         return []
@@ -137,42 +180,37 @@ def order_against_paper(scope: Scope, table2: pd.DataFrame) -> list[str]:
         "",
         "Per metric, our agents from the highest mean to the lowest and the paper's order; of "
         "the pairs of agents the paper's Table 2 gives unequal values, how many our means order "
-        "the same way, and how many of those by more than the spread.",
+        "the same way and how many the other way (equal means count as neither), each with how "
+        "many differ by more than the spread. The paper rounds to two decimals, so its 0.01 "
+        "against 0.00 is an order within its rounding.",
         "",
-        "| env | metric | ours | paper | pairs as in the paper |",
+        "| env | metric | ours | paper | pairs |",
         "|---|---|---|---|---|",
     ]
-    ok = table2[table2["status"] == "ok"].set_index(["env", "agent", "metric"])
-    for env in _envs(scope):
+    cells = table2.set_index(["env", "agent", "metric"])
+    for env in tables.envs_run(scope):
         first = True
         for metric in published.TABLE2_METRICS:
             if not published.applicable(env, metric):
                 continue
-            ran = [a for a in agents if (env, a, metric) in ok.index]
+            ran = [
+                a
+                for a in agents
+                if (env, a, metric) in cells.index and _known(cells.loc[(env, a, metric)])
+            ]
             if len(ran) < 2:
                 continue
-            ours = {a: float(ok.loc[(env, a, metric), "mean"]) for a in ran}
-            paper = {a: published.table2(env, a, metric) for a in ran}
-            ordered = same = beyond = 0
-            spread_known = all(ok.loc[(env, a, metric), "seeds"] > 1 for a in ran)
-            for a, b in itertools.combinations(ran, 2):
-                if paper[a] == paper[b]:
-                    continue
-                ordered += 1
-                if (ours[a] - ours[b]) * (paper[a] - paper[b]) > 0:
-                    same += 1
-                    spread = ok.loc[(env, a, metric), "std"] + ok.loc[(env, b, metric), "std"]
-                    beyond += abs(ours[a] - ours[b]) > spread
-            spread = f"{beyond} beyond the spread" if spread_known else "one seed: no spread"
-            pairs = f"{same} of {ordered}, {spread}" if ordered else "the paper's are all equal"
-
-            label = published.TABLE2_ENVS[env] if first else ""
+            ours = {a: float(cells.loc[(env, a, metric), "mean"]) for a in ran}
+            paper = _order({a: published.table2(env, a, metric) for a in ran})
+            pairs = _pairs(env, metric, ran, cells)
+            lines.append(
+                f"| {_label(env, first)} | {metric} | {_order(ours)} | {paper} | {pairs} |"
+            )
             first = False
-            lines.append(f"| {label} | {metric} | {_order(ours)} | {_order(paper)} | {pairs} |")
     return lines
 
 
-def lines(scope: Scope, table2: pd.DataFrame) -> list[str]:
+def verdicts(scope: Scope, table2: pd.DataFrame) -> list[str]:
     """The three verdict tables of one protocol's Table 2 (tidy form, tables.table2)."""
     return [
         *against_control(scope, table2),

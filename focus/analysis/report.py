@@ -109,7 +109,7 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
         "",
         tables.markdown(tables.table2_layout(inputs.table2, scope)).rstrip(),
     ]
-    lines += contrasts.lines(scope, inputs.table2)
+    lines += contrasts.verdicts(scope, inputs.table2)
     lines += ["", f"### Figures ({name})", ""]
     for stem in ("exploration_over_time", "adaptation", "dense_tasks"):
         lines += _figure(figures, stem, CAPTIONS[stem], out_dir)

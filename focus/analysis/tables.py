@@ -107,6 +107,11 @@ def cell(row: pd.Series) -> str:
     return f"{ours} ({paper})"
 
 
+def envs_run(scope: Scope) -> list[str]:
+    """The envs of Table 2 that this pipeline runs, in the paper's order."""
+    return [e for e in published.TABLE2_ENVS if e in scope.envs]
+
+
 def _rows(scope: Scope) -> list[str]:
     return [a for a in published.ROWS if a in scope.explorers]
 
@@ -133,7 +138,7 @@ def table2_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     column per metric; `ours ± sd (paper)`; the env named on its block's first row."""
     layout = _ran(tidy, scope)
     wide = layout.pivot(index=["env", "agent"], columns="metric", values="cell")
-    envs = [e for e in published.TABLE2_ENVS if e in scope.envs]
+    envs = envs_run(scope)
     wide = wide.loc[[(e, a) for e in envs for a in _rows(scope)], list(published.TABLE2_METRICS)]
     wide.index = pd.MultiIndex.from_tuples(
         [
