@@ -67,11 +67,6 @@ def _header(first: str) -> list[str]:
     ]
 
 
-def _label(env: str, first: bool) -> str:
-    """The env's name on its block's first row only, as in the paper's layout."""
-    return published.TABLE2_ENVS[env] if first else ""
-
-
 def against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
     """Each agent's mean minus the random control's, per env and metric."""
     lines = ["", "### Against the random control", ""]
@@ -96,7 +91,9 @@ def against_control(scope: Scope, table2: pd.DataFrame) -> list[str]:
                 for m in published.TABLE2_METRICS
             ]
             agent_label = published.AGENT_LABELS[agent]
-            lines.append(f"| {_label(env, k == 0)} | {agent_label} | {' | '.join(verdicts)} |")
+            lines.append(
+                f"| {tables.env_label(env, k == 0)} | {agent_label} | {' | '.join(verdicts)} |"
+            )
     return lines
 
 
@@ -124,7 +121,9 @@ def focus_against_agents(scope: Scope, table2: pd.DataFrame) -> list[str]:
                 row, against = cells.loc[(env, FOCUS, metric)], cells.loc[(env, other, metric)]
                 verdicts.append(versus(row, against, len(scope.seeds), f"paper {gap:+.2f}"))
             other_label = published.AGENT_LABELS[other]
-            lines.append(f"| {_label(env, k == 0)} | {other_label} | {' | '.join(verdicts)} |")
+            lines.append(
+                f"| {tables.env_label(env, k == 0)} | {other_label} | {' | '.join(verdicts)} |"
+            )
     return lines
 
 
@@ -203,9 +202,8 @@ def order_against_paper(scope: Scope, table2: pd.DataFrame) -> list[str]:
             ours = {a: float(cells.loc[(env, a, metric), "mean"]) for a in ran}
             paper = _order({a: published.table2(env, a, metric) for a in ran})
             pairs = _pairs(env, metric, ran, cells)
-            lines.append(
-                f"| {_label(env, first)} | {metric} | {_order(ours)} | {paper} | {pairs} |"
-            )
+            label = tables.env_label(env, first)
+            lines.append(f"| {label} | {metric} | {_order(ours)} | {paper} | {pairs} |")
             first = False
     return lines
 

@@ -112,6 +112,11 @@ def envs_run(scope: Scope) -> list[str]:
     return [e for e in published.TABLE2_ENVS if e in scope.envs]
 
 
+def env_label(env: str, first: bool) -> str:
+    """The env's name on its block's first row only, as in the paper's layout."""
+    return published.TABLE2_ENVS[env] if first else ""
+
+
 def _rows(scope: Scope) -> list[str]:
     return [a for a in published.ROWS if a in scope.explorers]
 
@@ -142,7 +147,7 @@ def table2_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
     wide = wide.loc[[(e, a) for e in envs for a in _rows(scope)], list(published.TABLE2_METRICS)]
     wide.index = pd.MultiIndex.from_tuples(
         [
-            (published.TABLE2_ENVS[e] if k == 0 else "", published.AGENT_LABELS[a])
+            (env_label(e, k == 0), published.AGENT_LABELS[a])
             for e in envs
             for k, a in enumerate(_rows(scope))
         ],
