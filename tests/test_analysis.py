@@ -14,7 +14,7 @@ import pytest
 import yaml
 from helpers import ROOT, pipeline_config
 
-from focus.analysis import published, stages
+from focus.analysis import contrasts, published, stages
 from focus.analysis.captions import CAPTIONS
 from focus.analysis.figures import AGENT_COLOURS
 from focus.analysis.scope import load_scope
@@ -165,6 +165,15 @@ def test_tables_have_exact_means_spreads_and_paper_cells(synthetic):
     curves = pd.read_csv(out / "text" / "data" / "curves_dense.csv")
     last = curves[(curves.agent == "focus") & (curves.frame == 500)].iloc[0]
     assert last["mean"] == 4.0 and last["se"] == pytest.approx(1.0)  # std sqrt(2) / sqrt(2)
+    # Exploration curves: each run's mean contact up to the frame, then over seeds. FOCUS seed 0
+    # has 0.1, 0.3 (running 0.1, 0.2), seed 1 0.2 at every frame.
+    explore = pd.read_csv(out / "text" / "data" / "curves_exploration.csv")
+    focus = explore[(explore.agent == "focus") & (explore.metric == "contact")].set_index("frame")
+    assert focus.loc[250, "mean"] == pytest.approx(0.15) and focus.loc[250, "se"] == pytest.approx(
+        0.05
+    )
+    assert focus.loc[500, "mean"] == pytest.approx(0.2) and focus.loc[500, "se"] == pytest.approx(0)
+    assert list(focus.seeds) == [2, 2, 1, 1]
 
 
 def test_figures_and_report(synthetic):
@@ -189,8 +198,11 @@ def test_figures_and_report(synthetic):
     # Figures inline, each with its caption, and every one of them exists.
     images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     assert images and all((out / image).exists() for image in images)
-    for stem in ("exploration_over_time", "adaptation", "dense_tasks", "offline_recon"):
+    for stem in ("exploration_over_time", "dense_tasks", "offline_recon"):
         assert f"![{stem}](text/figures/{stem}.png)\n*{CAPTIONS[stem]}*" in text
+    # No adaptation runs: a sentence says so instead of an empty figure.
+    assert "No finished `adapt` runs, so no adaptation figure." in text
+    assert "![adaptation]" not in text
     assert "| rs_stack | red | 10 | 0.750 / 0.250 | 0.0100 / 0.0200 / — | yes | yes |" in text
     assert (
         _control_pixels(out / "text" / "figures" / "exploration_over_time.png") == 0
@@ -264,6 +276,19 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     assert "no spread to compare with: one seed, so no verdict." in report
     assert "| Red cube | FOCUS | +0.150 | +0.300 |" in report
     assert "|  | Dreamer | +0.050 | +0.100 |" in report
+
+
+def test_small_differences_keep_two_digits_of_the_spread():
+    """Below 0.01 a cell carries the decimals that show the spread's first two digits."""
+    focus = pd.Series({"status": "ok", "mean": 0.00075, "std": 0.0001, "seeds": 2})
+    control = pd.Series({"status": "ok", "mean": 0.004, "std": 0.0004, "seeds": 2})
+    assert contrasts.versus(focus, control, 2) == "-0.00325 < -0.00050 **below**"
+    wide = pd.Series({"status": "ok", "mean": 0.5, "std": 0.1, "seeds": 2})
+    assert contrasts.versus(wide, control, 2) == "+0.496 > 0.100 **above**"
+    # No spread (one seed each): the difference's own first two digits.
+    one = pd.Series({"status": "ok", "mean": 0.0071, "std": 0.0, "seeds": 1})
+    other = pd.Series({"status": "ok", "mean": 0.004, "std": 0.0, "seeds": 1})
+    assert contrasts.versus(one, other, 2) == "+0.0031 (one seed)"
 
 
 def test_focus_against_each_agent_and_the_papers_order(tmp_path):

@@ -95,6 +95,16 @@ def exploration_metrics(explore_episodes: pd.DataFrame) -> pd.DataFrame:
     return data.groupby(["env", "agent", "seed"], as_index=False).mean()
 
 
+def running_means(explore_episodes: pd.DataFrame, metrics: tuple[str, ...]) -> pd.DataFrame:
+    """Per run, each metric averaged over its episodes up to each episode's frame: the curve of
+    Table 2's cell as the stage goes on (its last value is the cell's run mean)."""
+    keys = ["env", "agent", "seed"]
+    data = explore_episodes[[*keys, "frame", *metrics]].sort_values([*keys, "frame"])
+    data[list(metrics)] = data[list(metrics)].astype(float)
+    running = data.groupby(keys)[list(metrics)].expanding().mean().reset_index(level=keys)
+    return running.assign(frame=data["frame"]).reset_index(drop=True)
+
+
 def over_seeds(frame: pd.DataFrame, keys: list[str], values: list[str]) -> pd.DataFrame:
     """Mean, standard deviation (ddof 1; 0 for one seed), standard error and seed count."""
     rows = []

@@ -29,6 +29,14 @@ def _beyond(row: pd.Series, other: pd.Series) -> bool | None:
     return abs(row["mean"] - other["mean"]) > row["std"] + other["std"]
 
 
+def _decimals(scale: float) -> int:
+    """Three decimals, more where `scale` is below 0.01, so that it shows two digits (at most
+    six)."""
+    if not 0 < scale < 0.01:
+        return 3
+    return min(6, 1 - math.floor(math.log10(scale)))
+
+
 def versus(row: pd.Series, other: pd.Series, seeds: int, paper: str = "") -> str:
     """`row`'s mean minus `other`'s, and whether it is **above** or **below** by more than the
     spread (`seeds`: the pipeline config's; a cell with fewer says so); `paper`, the paper's
@@ -39,17 +47,18 @@ def versus(row: pd.Series, other: pd.Series, seeds: int, paper: str = "") -> str
         return "n/a"
     difference = row["mean"] - other["mean"]
     spread = row["std"] + other["std"]
+    decimals = _decimals(spread or abs(difference))
     notes = []
     if _beyond(row, other) is None:
-        text = f"{difference:+.3f}"
+        text = f"{difference:+.{decimals}f}"
         if seeds > 1:
             notes.append("one seed")
     elif difference > spread:
-        text = f"{difference:+.3f} > {spread:.3f} **above**"
+        text = f"{difference:+.{decimals}f} > {spread:.{decimals}f} **above**"
     elif difference < -spread:
-        text = f"{difference:+.3f} < -{spread:.3f} **below**"
+        text = f"{difference:+.{decimals}f} < -{spread:.{decimals}f} **below**"
     else:
-        text = f"{difference:+.3f}, within ±{spread:.3f}"
+        text = f"{difference:+.{decimals}f}, within ±{spread:.{decimals}f}"
     notes += [paper] if paper else []
     return text + (f" ({'; '.join(notes)})" if notes else "")
 

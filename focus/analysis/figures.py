@@ -15,6 +15,8 @@ import pandas as pd
 
 from focus.analysis.published import AGENT_LABELS, CONTROL, ROWS
 
+# Curves with more points than this are drawn without markers.
+MARKED_POINTS = 40
 AGENT_COLOURS = dict(
     zip(ROWS, ("#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd"), strict=True)
 )
@@ -37,9 +39,11 @@ def curve_panels(
     ylabel: str,
     suptitle: str,
     stem: Path,
+    fit_after: float = 0.0,
 ) -> list[Path]:
     """One panel per entry of `panels` (values of `panel_keys`), one line per agent or control
-    with runs."""
+    with runs. With `fit_after`, each panel's y axis fits the curves after that fraction of its
+    frames (running means swing widely over their first episodes)."""
     count = max(len(panels), 1)
     cols = min(count, 4)
     rows = (count + cols - 1) // cols
@@ -56,11 +60,15 @@ def curve_panels(
             if line.empty:
                 continue
             colour = AGENT_COLOURS[agent]
-            style = "o--" if agent == CONTROL else "o-"
+            style = ("o" if len(line) <= MARKED_POINTS else "") + (
+                "--" if agent == CONTROL else "-"
+            )
             ax.plot(line.frame, line["mean"], style, ms=3, color=colour, label=AGENT_LABELS[agent])
             ax.fill_between(
                 line.frame, line["mean"] - line.se, line["mean"] + line.se, color=colour, alpha=0.2
             )
+        if fit_after and not data.empty:
+            _fit_y(ax, data[data.frame >= fit_after * data.frame.max()])
         if data.empty:
             ax.text(0.5, 0.5, "no runs", ha="center", va="center", transform=ax.transAxes)
         ax.set_title(title, fontsize=9)
@@ -76,6 +84,14 @@ def curve_panels(
     fig.suptitle(suptitle, fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 1))
     return _save(fig, stem)
+
+
+def _fit_y(ax: plt.Axes, data: pd.DataFrame) -> None:
+    """The y axis from the lowest to the highest mean ± standard error in `data`, plus 10%."""
+    low = float((data["mean"] - data.se).min())
+    high = float((data["mean"] + data.se).max())
+    margin = 0.1 * (high - low) or 0.1 * abs(high) or 1.0
+    ax.set_ylim(low - margin, high + margin)
 
 
 def copy_png(source_png: Path, stem: Path) -> list[Path]:

@@ -17,6 +17,9 @@ from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
 from focus.protocols import Protocol
 
+# The curve figures, each with the stage whose runs it plots.
+FIGURE_STAGES = {"exploration_over_time": "explore", "adaptation": "adapt", "dense_tasks": "dense"}
+
 
 @dataclass(frozen=True)
 class Inputs:
@@ -111,8 +114,11 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
     ]
     lines += contrasts.verdicts(scope, inputs.table2)
     lines += ["", f"### Figures ({name})", ""]
-    for stem in ("exploration_over_time", "adaptation", "dense_tasks"):
-        lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
+    for stem, stage in FIGURE_STAGES.items():
+        if runs.empty or not (runs.stage == stage).any():
+            lines += [f"No finished `{stage}` runs, so no {stem.replace('_', ' ')} figure.", ""]
+        else:
+            lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
     lines += [
         f"### World-model probe ({name}): do FOCUS's masks follow moving objects?",
         "",

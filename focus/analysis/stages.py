@@ -48,10 +48,13 @@ def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
     )
     adapt_curves.to_csv(data / "curves_adapt.csv", index=False)
     exploration = []
+    running = (
+        aggregate.running_means(explore, EXPLORATION_CURVE_METRICS) if not explore.empty else None
+    )
     for metric in EXPLORATION_CURVE_METRICS:
-        if explore.empty:
+        if running is None:
             break
-        curve = aggregate.curves(explore, ["env", "agent"], metric)
+        curve = aggregate.curves(running, ["env", "agent"], metric)
         exploration.append(curve.assign(metric=metric))
     columns = ["env", "agent", "frame", "mean", "se", "seeds", "metric"]
     curves = (
@@ -142,9 +145,10 @@ def _figures(results: Path, scope: Scope, out: Path, protocol: str) -> list[Path
         ["env", "metric"],
         explore_panels,
         [f"{e}: {m}" for e, m in explore_panels],
-        "per episode",
+        "mean per episode so far",
         f"Exploration metrics over time ({scope.budget}, {protocol})",
         folder / "exploration_over_time",
+        fit_after=0.1,
     )
     for env in scope.recon_envs:
         source = Path(results) / "recon" / env / "recon.png"
