@@ -1,0 +1,79 @@
+"""Where the arm went in the exploration study's learning runs after their seed phase (rs_lift):
+per run, the episodes' mean closest end-effector-to-cube distance, the fraction of steps within
+5 cm of the cube, the end effector's mean height above the table and the spread (standard
+deviation, x and y averaged) of its table-plane position. Reads the runs' kept replay
+(results/study/<protocol>/explore/rs_lift/<agent>/seed<k>/replay/); the random control keeps
+none. Prints a markdown table.
+
+    .venv/bin/python scripts/study_reach.py [PROTOCOL]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+# robosuite's Panda in config/envs.yaml's proprio order: 7 joint positions, 7 joint velocities,
+# then the end effector's world position; Lift's table top is at z = 0.8 m, the origin of the
+# replay's object positions.
+EEF = slice(14, 17)
+PROPRIO_DIM = 25
+TABLE_TOP = np.array([0.0, 0.0, 0.8])
+NEAR = 0.05
+
+
+def reach(run: Path) -> dict[str, float] | None:
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    seed_frames, repeat = config["run"]["seed_frames"], config["env_config"]["action_repeat"]
+    closest, near, height, plane = [], [], [], []
+    frame = 0
+    episodes = sorted((run / "replay").glob("ep_*"))
+    for episode in episodes:
+        steps = json.loads((episode / "meta.json").read_text())["length"]
+        frame += repeat * (steps - 1)  # the first step is the reset
+        if frame <= seed_frames:
+            continue
+        proprio = np.load(episode / "proprio.npy")
+        if proprio.shape[1] != PROPRIO_DIM:
+            raise SystemExit(f"{episode}: proprio of {proprio.shape[1]}, not the Panda's 25")
+        eef = proprio[:, EEF] - TABLE_TOP
+        distance = np.linalg.norm(eef - np.load(episode / "object_pos.npy")[:, 0], axis=1)
+        closest.append(distance.min())
+        near.append((distance < NEAR).mean())
+        height.append(eef[:, 2].mean())
+        plane.append(eef[:, :2])
+    if not closest:
+        return None
+    return {
+        "closest": 100 * float(np.mean(closest)),
+        "near": float(np.mean(near)),
+        "height": 100 * float(np.mean(height)),
+        "spread": 100 * float(np.concatenate(plane).std(0).mean()),
+    }
+
+
+def main() -> None:
+    protocol = sys.argv[1] if len(sys.argv) > 1 else "text"
+    print(
+        "| agent | seed | closest to the cube (cm) | steps within 5 cm | height above the "
+        "table (cm) | spread in the table plane (cm) |"
+    )
+    print("|---|---|---|---|---|---|")
+    for run in sorted(
+        (ROOT / "results" / "study" / protocol / "explore" / "rs_lift").glob("*/seed*")
+    ):
+        row = reach(run)
+        if row is not None:
+            print(
+                f"| {run.parent.name} | {run.name[4:]} | {row['closest']:.1f} | {row['near']:.3f} "
+                f"| {row['height']:.1f} | {row['spread']:.1f} |"
+            )
+
+
+if __name__ == "__main__":
+    main()
