@@ -5,10 +5,10 @@ from __future__ import annotations
 
 CAPTIONS = {
     "exploration_over_time": (
-        "Exploration metrics against frames: each run's mean per episode up to that frame "
-        "(the last point is Table 2's), mean ± standard error over seeds, the y axis fitted to "
-        "the last nine tenths of the frames; look for FOCUS (red) above the others and above "
-        "our random control (dashed purple)."
+        "Exploration metrics against frames: the mean per episode of each run up to that "
+        "frame (the last point is the Table 2 cell), mean ± standard error over seeds, the y "
+        "axis fitted to the last nine tenths of the frames; look for FOCUS (red) above the "
+        "others and above our random control (dashed purple)."
     ),
     "adaptation": (
         "Adaptation to the sparse tasks: evaluation return against frames, mean ± standard "
