@@ -182,6 +182,10 @@ def test_figures_and_report(synthetic):
     made = stages.run_figures(results, scope, out)
     assert {p.name for p in made} >= {"dense_tasks.png", "dense_tasks.pdf", "adaptation.pdf"}
     assert {"offline_curves.png", "offline_recon.png"} <= {p.name for p in made}
+    # No creation date in the PDFs: the same data give the same bytes.
+    pdfs = {p: p.read_bytes() for p in made if p.suffix == ".pdf"}
+    stages.run_figures(results, scope, out)
+    assert all(path.read_bytes() == data for path, data in pdfs.items())
     text = stages.run_report(results, scope, out).read_text()
     assert "**Budget `ci`.** CI SCALE" in text
     assert "Envs run: Red cube (`rs_lift`). Agents: FOCUS, Dreamer, Random (our control). " in text

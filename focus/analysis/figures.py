@@ -15,6 +15,8 @@ import pandas as pd
 
 from focus.analysis.published import AGENT_LABELS, CONTROL, ROWS
 
+# No creation date: the same data give byte-identical PDFs.
+PDF_METADATA = {"CreationDate": None}
 # Curves with more points than this are drawn without markers.
 MARKED_POINTS = 40
 AGENT_COLOURS = dict(
@@ -26,7 +28,7 @@ def _save(fig: plt.Figure, stem: Path) -> list[Path]:
     stem.parent.mkdir(parents=True, exist_ok=True)
     paths = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
     fig.savefig(paths[0], dpi=150, bbox_inches="tight")
-    fig.savefig(paths[1], bbox_inches="tight")
+    fig.savefig(paths[1], bbox_inches="tight", metadata=PDF_METADATA)
     plt.close(fig)
     return paths
 
@@ -103,6 +105,6 @@ def copy_png(source_png: Path, stem: Path) -> list[Path]:
     fig = plt.figure(figsize=(image.shape[1] / 150, image.shape[0] / 150))
     fig.figimage(image)
     pdf = stem.with_suffix(".pdf")
-    fig.savefig(pdf, dpi=150)
+    fig.savefig(pdf, dpi=150, metadata=PDF_METADATA)
     plt.close(fig)
     return [png, pdf]
