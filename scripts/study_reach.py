@@ -2,19 +2,20 @@
 per run, the episodes' mean closest end-effector-to-cube distance, the fraction of steps within
 5 cm of the cube, the end effector's mean height above the table and the spread (standard
 deviation, x and y averaged) of its table-plane position. Reads the runs' kept replay
-(results/study/<protocol>/explore/rs_lift/<agent>/seed<k>/replay/); the random control keeps
-none. Prints a markdown table.
+(results/study/<protocol>/explore/rs_lift/<agent>/seed<k>/replay/), whose object positions are
+the simulator's (refused where they are estimated from masks); the random control keeps none.
+Prints a markdown table.
 
     .venv/bin/python scripts/study_reach.py [PROTOCOL]
 """
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,14 +30,18 @@ NEAR = 0.05
 
 def reach(run: Path) -> dict[str, float] | None:
     config = yaml.safe_load((run / "config.yaml").read_text())
-    seed_frames, repeat = config["run"]["seed_frames"], config["env_config"]["action_repeat"]
-    closest, near, height, plane = [], [], [], []
-    frame = 0
+    if config["env_config"]["object_pos"]["source"] != "simulator":
+        raise SystemExit(f"{run}: object positions estimated from masks, not the cube's")
     episodes = sorted((run / "replay").glob("ep_*"))
-    for episode in episodes:
-        steps = json.loads((episode / "meta.json").read_text())["length"]
-        frame += repeat * (steps - 1)  # the first step is the reset
-        if frame <= seed_frames:
+    if not episodes:
+        return None
+    # Each replay episode's last frame, from episodes.csv (one row per episode, in order).
+    frames = pd.read_csv(run / "episodes.csv")["frame"].tolist()
+    if len(frames) != len(episodes):
+        raise SystemExit(f"{run}: {len(episodes)} replay episodes, {len(frames)} in episodes.csv")
+    closest, near, height, plane = [], [], [], []
+    for episode, frame in zip(episodes, frames, strict=True):
+        if frame <= config["run"]["seed_frames"]:
             continue
         proprio = np.load(episode / "proprio.npy")
         if proprio.shape[1] != PROPRIO_DIM:

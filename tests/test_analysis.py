@@ -14,7 +14,7 @@ import pytest
 import yaml
 from helpers import ROOT, pipeline_config
 
-from focus.analysis import contrasts, published, stages
+from focus.analysis import contrasts, figures, published, stages
 from focus.analysis.captions import CAPTIONS
 from focus.analysis.figures import AGENT_COLOURS
 from focus.analysis.scope import load_scope
@@ -186,6 +186,7 @@ def test_figures_and_report(synthetic):
     pdfs = {p: p.read_bytes() for p in made if p.suffix == ".pdf"}
     stages.run_figures(results, scope, out)
     assert all(path.read_bytes() == data for path, data in pdfs.items())
+    assert not any(b"/CreationDate" in data for data in pdfs.values())
     text = stages.run_report(results, scope, out).read_text()
     assert "**Budget `ci`.** CI SCALE" in text
     assert "Envs run: Red cube (`rs_lift`). Agents: FOCUS, Dreamer, Random (our control). " in text
@@ -280,6 +281,34 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     assert "no spread to compare with: one seed, so no verdict." in report
     assert "| Red cube | FOCUS | +0.150 | +0.300 |" in report
     assert "|  | Dreamer | +0.050 | +0.100 |" in report
+
+
+def test_curve_panels_fit_the_y_axis_past_the_start_and_skip_undefined_metrics(tmp_path):
+    """The y axis spans the means ± standard errors after `fit_after` of the frames, plus 10%
+    (a missing standard error counts as 0); a panel whose metric is NaN throughout (pos_disp
+    on the faucet) is drawn as matplotlib chooses."""
+    frames = [100, 200, 300, 400]
+    rows = [
+        ("rs_lift", "focus", f, m, s)
+        for f, m, s in zip(frames, [1.0, 0.2, 0.3, 0.1], [0, 0.05, 0.05, math.nan], strict=True)
+    ]
+    rows += [("ms_faucet", "focus", f, math.nan, math.nan) for f in frames]
+    curves = pd.DataFrame(rows, columns=["env", "agent", "frame", "mean", "se"])
+    _, ax = plt.subplots()
+    figures._fit_y(ax, curves[(curves.env == "rs_lift") & (curves.frame >= 200)])
+    assert ax.get_ylim() == pytest.approx((0.075, 0.375))
+    plt.close("all")
+    made = figures.curve_panels(
+        curves,
+        ["env"],
+        [("rs_lift",), ("ms_faucet",)],
+        ["a", "b"],
+        "y",
+        "t",
+        tmp_path / "c",
+        fit_after=0.5,
+    )
+    assert [p.name for p in made] == ["c.png", "c.pdf"]
 
 
 def test_small_differences_keep_two_digits_of_the_spread():

@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 
 from focus.analysis.published import AGENT_LABELS, CONTROL, ROWS
@@ -89,9 +90,13 @@ def curve_panels(
 
 
 def _fit_y(ax: plt.Axes, data: pd.DataFrame) -> None:
-    """The y axis from the lowest to the highest mean ± standard error in `data`, plus 10%."""
-    low = float((data["mean"] - data.se).min())
-    high = float((data["mean"] + data.se).max())
+    """The y axis from the lowest to the highest mean ± standard error in `data`, plus 10%;
+    left to matplotlib where no mean is finite (a metric the env does not define)."""
+    data = data[np.isfinite(data["mean"])]
+    if data.empty:
+        return
+    se = data.se.fillna(0.0)
+    low, high = float((data["mean"] - se).min()), float((data["mean"] + se).max())
     margin = 0.1 * (high - low) or 0.1 * abs(high) or 1.0
     ax.set_ylim(low - margin, high + margin)
 

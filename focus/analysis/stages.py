@@ -48,14 +48,11 @@ def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
     )
     adapt_curves.to_csv(data / "curves_adapt.csv", index=False)
     exploration = []
-    running = (
-        aggregate.running_means(explore, EXPLORATION_CURVE_METRICS) if not explore.empty else None
-    )
-    for metric in EXPLORATION_CURVE_METRICS:
-        if running is None:
-            break
-        curve = aggregate.curves(running, ["env", "agent"], metric)
-        exploration.append(curve.assign(metric=metric))
+    if not explore.empty:
+        running = aggregate.running_means(explore, EXPLORATION_CURVE_METRICS)
+        for metric in EXPLORATION_CURVE_METRICS:
+            curve = aggregate.curves(running, ["env", "agent"], metric)
+            exploration.append(curve.assign(metric=metric))
     columns = ["env", "agent", "frame", "mean", "se", "seeds", "metric"]
     curves = (
         pd.concat(exploration, ignore_index=True) if exploration else pd.DataFrame(columns=columns)
