@@ -18,6 +18,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from focus.data.replay import Replay
+
 ROOT = Path(__file__).resolve().parent.parent
 # robosuite's Panda in config/envs.yaml's proprio order: 7 joint positions, 7 joint velocities,
 # then the end effector's world position; Lift's table top is at z = 0.8 m, the origin of the
@@ -29,25 +31,27 @@ NEAR = 0.05
 
 
 def reach(run: Path) -> dict[str, float] | None:
+    """None for a run without replay (the control) or not finished (its replay is being
+    written)."""
     config = yaml.safe_load((run / "config.yaml").read_text())
     if config["env_config"]["object_pos"]["source"] != "simulator":
         raise SystemExit(f"{run}: object positions estimated from masks, not the cube's")
-    episodes = sorted((run / "replay").glob("ep_*"))
-    if not episodes:
+    if not (run / "replay").is_dir() or not (run / "summary.json").exists():
         return None
+    episodes = Replay(run / "replay", capacity=sys.maxsize).read_all()  # checksums verified
     # Each replay episode's last frame, from episodes.csv (one row per episode, in order).
-    frames = pd.read_csv(run / "episodes.csv")["frame"].tolist()
-    if len(frames) != len(episodes):
-        raise SystemExit(f"{run}: {len(episodes)} replay episodes, {len(frames)} in episodes.csv")
+    frames = pd.read_csv(run / "episodes.csv")["frame"].to_numpy()
+    if len(frames) != len(episodes["proprio"]):
+        raise SystemExit(f"{run}: {len(episodes['proprio'])} replay episodes, {len(frames)} rows")
+    if episodes["proprio"].shape[-1] != PROPRIO_DIM:
+        raise SystemExit(f"{run}: proprio of {episodes['proprio'].shape[-1]}, not the Panda's 25")
     closest, near, height, plane = [], [], [], []
-    for episode, frame in zip(episodes, frames, strict=True):
-        if frame <= config["run"]["seed_frames"]:
-            continue
-        proprio = np.load(episode / "proprio.npy")
-        if proprio.shape[1] != PROPRIO_DIM:
-            raise SystemExit(f"{episode}: proprio of {proprio.shape[1]}, not the Panda's 25")
+    after = frames > config["run"]["seed_frames"]
+    for proprio, objects in zip(
+        episodes["proprio"][after], episodes["object_pos"][after], strict=True
+    ):
         eef = proprio[:, EEF] - TABLE_TOP
-        distance = np.linalg.norm(eef - np.load(episode / "object_pos.npy")[:, 0], axis=1)
+        distance = np.linalg.norm(eef - objects[:, 0], axis=1)
         closest.append(distance.min())
         near.append((distance < NEAR).mean())
         height.append(eef[:, 2].mean())
