@@ -113,7 +113,8 @@ def test_study_config_plans_the_exploration_study(tmp_path):
     """config/study.yaml: rs_lift explored by the four agents and the control, two seeds,
     both protocols; nothing else trains."""
     where = ["--configfile", "config/study.yaml", "--config", f"results={tmp_path}/r"]
-    counts = _job_counts(_snakemake("-n", *where, f"reports={tmp_path}/p").stdout)
+    plan = _snakemake("-n", *where, f"reports={tmp_path}/p").stdout
+    counts = _job_counts(plan)
     assert counts == {
         "envcheck": 1,
         "explore": 2 * 5 * 2,  # protocols x (agents + control) x seeds
@@ -124,6 +125,13 @@ def test_study_config_plans_the_exploration_study(tmp_path):
         "all": 1,
         "total": 26,
     }
+    # Only the exploration figure: no adaptation or dense figure for stages it does not run.
+    outputs = re.search(r"rule figures:\n.*\n\s+output: (.*)", plan).group(1).split(", ")
+    assert sorted(Path(path).relative_to(tmp_path / "p") for path in outputs) == [
+        Path(protocol, "figures", f"exploration_over_time.{ext}")
+        for protocol in ("code", "text")
+        for ext in ("pdf", "png")
+    ]
     study = load_run_config("study")
     assert (study.explore.frames, study.train_every, study.seed_frames) == (30000, 10, 4000)
     assert study.job_cores(learns=True) == 1  # the serial loop: two jobs at once on 2 cores

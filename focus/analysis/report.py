@@ -115,8 +115,11 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
     lines += contrasts.verdicts(scope, inputs.table2)
     lines += ["", f"### Figures ({name})", ""]
     for stem, stage in FIGURE_STAGES.items():
-        if runs.empty or not (runs.stage == stage).any():
-            lines += [f"No finished `{stage}` runs, so no {stem.replace('_', ' ')} figure.", ""]
+        figure = stem.replace("_", " ")
+        if not scope.stage_envs(stage):
+            lines += [f"This config runs no `{stage}` stage, so no {figure} figure.", ""]
+        elif runs.empty or not (runs.stage == stage).any():
+            lines += [f"No finished `{stage}` runs, so no {figure} figure.", ""]
         else:
             lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
     lines += [

@@ -20,6 +20,7 @@ class Scope:
     agents: tuple[str, ...]
     controls: tuple[str, ...]  # explore stage only
     seeds: tuple[int, ...]
+    adapt_envs: tuple[str, ...]
     dense_envs: tuple[str, ...]
     dense_agents: tuple[str, ...]
     probe_envs: tuple[str, ...]
@@ -31,6 +32,10 @@ class Scope:
     def explorers(self) -> tuple[str, ...]:
         """Who runs the explore stage: the agents, then the controls."""
         return (*self.agents, *self.controls)
+
+    def stage_envs(self, stage: str) -> tuple[str, ...]:
+        """The envs this config runs `stage` (explore, adapt, dense) on."""
+        return {"explore": self.envs, "adapt": self.adapt_envs, "dense": self.dense_envs}[stage]
 
     def missing_env(self, env: str) -> str:
         return self.env_notes.get(
@@ -51,6 +56,7 @@ def load_scope(path: Path) -> Scope:
             agents=tuple(data["agents"]),
             controls=tuple(data["controls"]),
             seeds=tuple(data["seeds"]),
+            adapt_envs=tuple(data["adapt"]["envs"]),
             dense_envs=tuple(data["dense"]["envs"]),
             dense_agents=tuple(data["dense"]["agents"]),
             probe_envs=tuple(data["probe"]["envs"]),

@@ -4,6 +4,7 @@ results (`results/<protocol>/`) give that protocol's data, tables and figures
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -103,7 +104,8 @@ def _read(path: Path) -> pd.DataFrame:
 
 
 def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
-    """Every protocol's figures, under `out/<protocol>/figures/`."""
+    """Every protocol's figures, under `out/<protocol>/figures/`; the adaptation and dense
+    figures only where the pipeline config runs that stage."""
     made: list[Path] = []
     for protocol in scope.protocols:
         made += _figures(results / protocol, scope, out / protocol, protocol)
@@ -112,29 +114,34 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
 
 def _figures(results: Path, scope: Scope, out: Path, protocol: str) -> list[Path]:
     data, folder = out / "data", out / "figures"
+    shutil.rmtree(folder, ignore_errors=True)  # no figure left from a stage no longer run
     made: list[Path] = []
-    dense = _read(data / "curves_dense.csv")
-    panels = [(env,) for env in scope.dense_envs]
-    made += figures.curve_panels(
-        dense,
-        ["env"],
-        panels,
-        [f"{DENSE_TASK_NAMES.get(e, e)} ({e})" for (e,) in panels],
-        "evaluation return",
-        f"Dense tasks: FOCUS vs Dreamer ({scope.budget}, {protocol})",
-        folder / "dense_tasks",
-    )
-    adapt = _read(data / "curves_adapt.csv")
-    adapt_panels = sorted({(r.env, r.task) for r in adapt.itertuples()}) if not adapt.empty else []
-    made += figures.curve_panels(
-        adapt,
-        ["env", "task"],
-        adapt_panels,
-        [f"{e} {t}" for e, t in adapt_panels],
-        "evaluation return (sparse)",
-        f"Adaptation ({scope.budget}, {protocol})",
-        folder / "adaptation",
-    )
+    if scope.stage_envs("dense"):
+        dense = _read(data / "curves_dense.csv")
+        panels = [(env,) for env in scope.dense_envs]
+        made += figures.curve_panels(
+            dense,
+            ["env"],
+            panels,
+            [f"{DENSE_TASK_NAMES.get(e, e)} ({e})" for (e,) in panels],
+            "evaluation return",
+            f"Dense tasks: FOCUS vs Dreamer ({scope.budget}, {protocol})",
+            folder / "dense_tasks",
+        )
+    if scope.stage_envs("adapt"):
+        adapt = _read(data / "curves_adapt.csv")
+        adapt_panels = (
+            sorted({(r.env, r.task) for r in adapt.itertuples()}) if not adapt.empty else []
+        )
+        made += figures.curve_panels(
+            adapt,
+            ["env", "task"],
+            adapt_panels,
+            [f"{e} {t}" for e, t in adapt_panels],
+            "evaluation return (sparse)",
+            f"Adaptation ({scope.budget}, {protocol})",
+            folder / "adaptation",
+        )
     exploration = _read(data / "curves_exploration.csv")
     explore_panels = [(env, m) for env in scope.envs for m in EXPLORATION_CURVE_METRICS]
     made += figures.curve_panels(

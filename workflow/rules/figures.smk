@@ -1,6 +1,7 @@
 rule figures:
     """The paper's figures and the probe's, the reconstructions' and the offline world
-    models', PNG and PDF; each kind has the caption REPORT.md gives it."""
+    models', PNG and PDF, of the stages the config runs; each kind has the caption REPORT.md
+    gives it."""
     input:
         scope=rules.scope.output[0],
         data=rules.aggregate.output.data,
@@ -24,10 +25,14 @@ rule figures:
             category="Figures",
         ),
         adaptation=report(
-            figure_files(["adaptation"]), caption="../report/adaptation.rst", category="Figures"
+            figure_files(["adaptation"] if config["adapt"]["envs"] else []),
+            caption="../report/adaptation.rst",
+            category="Figures",
         ),
         dense=report(
-            figure_files(["dense_tasks"]), caption="../report/dense_tasks.rst", category="Figures"
+            figure_files(["dense_tasks"] if config["dense"]["envs"] else []),
+            caption="../report/dense_tasks.rst",
+            category="Figures",
         ),
         recon=report(
             figure_files([f"reconstructions_{env}" for env in config["recon"]["envs"]]),
