@@ -1,6 +1,5 @@
 """Analysis on synthetic run directories with known numbers: aggregation, tables, report."""
 
-import dataclasses
 import json
 import math
 import re
@@ -215,27 +214,30 @@ def test_figures_and_report(synthetic):
     )  # no control runs
 
 
-def test_stages_the_config_does_not_run_get_no_figure(synthetic):
+def test_stages_the_config_does_not_run_get_no_figure(synthetic, tmp_path):
     results, scope, out = synthetic
     stages.run_aggregate(results, scope, out)
     stages.run_figures(results, scope, out)  # every stage's figure
-    scope = dataclasses.replace(scope, adapt_envs=(), dense_envs=())
-    stages.run_aggregate(results, scope, out)
-    made = stages.run_figures(results, scope, out)
-    assert sorted(made) == sorted((out / "text" / "figures").iterdir())  # none left over
-    assert sorted(path.name for path in made if path.parent.name == "figures") == [
-        "exploration_over_time.pdf",
-        "exploration_over_time.png",
-        "offline_curves.pdf",
-        "offline_curves.png",
-        "offline_recon.pdf",
-        "offline_recon.png",
-    ]
-    text = stages.run_report(results, scope, out).read_text()
-    # The dense runs exist, but this config does not plan them.
-    assert "This config runs no `dense` stage, so no dense tasks figure." in text
-    assert "This config runs no `adapt` stage, so no adaptation figure." in text
-    assert "![dense_tasks]" not in text and "![exploration_over_time]" in text
+    # config/study.yaml runs neither stage; a dense stage with no agents is none either.
+    study = pipeline_config("study.yaml")
+    no_agents = {"envs": ["rs_lift"], "agents": []}
+    for name, dense in (("study", study["dense"]), ("no_dense_agents", no_agents)):
+        config = study | {"protocols": ["text"], "dense": dense}
+        (tmp_path / f"{name}.yaml").write_text(yaml.safe_dump(config))
+        scope = load_scope(tmp_path / f"{name}.yaml")
+        assert scope.stage_envs("adapt") == scope.stage_envs("dense") == ()
+        stages.run_aggregate(results, scope, out)
+        made = stages.run_figures(results, scope, out)
+        assert sorted(made) == sorted((out / "text" / "figures").iterdir())  # none left over
+        assert sorted(path.name for path in made) == [
+            "exploration_over_time.pdf",
+            "exploration_over_time.png",
+        ]
+        text = stages.run_report(results, scope, out).read_text()
+        # The dense runs exist, but this config does not plan them.
+        assert "This config runs no `dense` stage, so no dense tasks figure." in text
+        assert "This config runs no `adapt` stage, so no adaptation figure." in text
+        assert "![dense_tasks]" not in text and "![exploration_over_time]" in text
 
 
 def test_snakemake_report_has_the_reports_captions():

@@ -126,7 +126,8 @@ def test_study_config_plans_the_exploration_study(tmp_path):
         "total": 26,
     }
     # Only the exploration figure: no adaptation or dense figure for stages it does not run.
-    outputs = re.search(r"rule figures:\n.*\n\s+output: (.*)", plan).group(1).split(", ")
+    (outputs,) = re.findall(r"rule figures:\n(?:\s+\w+: .*\n)*?\s+output: (.*)", plan)
+    outputs = outputs.split(", ")
     assert sorted(Path(path).relative_to(tmp_path / "p") for path in outputs) == [
         Path(protocol, "figures", f"exploration_over_time.{ext}")
         for protocol in ("code", "text")

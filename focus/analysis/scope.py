@@ -34,8 +34,10 @@ class Scope:
         return (*self.agents, *self.controls)
 
     def stage_envs(self, stage: str) -> tuple[str, ...]:
-        """The envs this config runs `stage` (explore, adapt, dense) on."""
-        return {"explore": self.envs, "adapt": self.adapt_envs, "dense": self.dense_envs}[stage]
+        """The envs this config runs `stage` (explore, adapt, dense) on; none for a dense stage
+        without agents."""
+        dense = self.dense_envs if self.dense_agents else ()
+        return {"explore": self.envs, "adapt": self.adapt_envs, "dense": dense}[stage]
 
     def missing_env(self, env: str) -> str:
         return self.env_notes.get(

@@ -114,7 +114,8 @@ def run_figures(results: Path, scope: Scope, out: Path) -> list[Path]:
 
 def _figures(results: Path, scope: Scope, out: Path, protocol: str) -> list[Path]:
     data, folder = out / "data", out / "figures"
-    shutil.rmtree(folder, ignore_errors=True)  # no figure left from a stage no longer run
+    if folder.exists():  # no figure left from a stage no longer run
+        shutil.rmtree(folder)
     made: list[Path] = []
     if scope.stage_envs("dense"):
         dense = _read(data / "curves_dense.csv")

@@ -30,7 +30,9 @@ rule figures:
             category="Figures",
         ),
         dense=report(
-            figure_files(["dense_tasks"] if config["dense"]["envs"] else []),
+            figure_files(
+                ["dense_tasks"] if config["dense"]["envs"] and config["dense"]["agents"] else []
+            ),
             caption="../report/dense_tasks.rst",
             category="Figures",
         ),
