@@ -245,7 +245,7 @@ def _analysis(args: argparse.Namespace) -> None:
         print(f"tables and data in {out}")
     elif args.command == "figures":
         made = stages.run_figures(results, scope, out)
-        print(f"{len(made)} figure files in {out}/<protocol>/figures")
+        print(f"{len(made)} figure files in {out / 'figures'}")
     else:
         print(f"report: {stages.run_report(results, scope, out)}")
 
