@@ -21,18 +21,15 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import torch
+from study_reach import EEF, NEAR, TABLE_TOP, replay_after_seed  # scripts/, beside this one
 
 from focus.agents.entropy import pbe_reward
-from focus.data.replay import Replay
 from focus.probe.train import spaces
 from focus.runner.recon import load_run_agent
 
 ROOT = Path(__file__).resolve().parent.parent
-EEF = slice(14, 17)  # robosuite's Panda: the end effector's world position in the proprio
-TABLE_TOP = np.array([0.0, 0.0, 0.8])
-NEAR, MOVED, RIDGE = 0.05, 0.01, 1e-2
+MOVED, RIDGE = 0.01, 1e-2
 STILL = 0.002  # m: a target whose held-out positions spread less has no R² (printed nan)
 
 
@@ -50,18 +47,14 @@ def _r2(x: np.ndarray, y: np.ndarray, train: np.ndarray) -> float:
 
 
 @torch.no_grad()
-def study(run: Path) -> dict[str, float] | None:
-    if not (run / "summary.json").exists():
-        return None  # not finished: its replay and checkpoint are still being written
-    episodes = Replay(run / "replay", capacity=sys.maxsize).read_all()
+def study(run: Path) -> dict[str, float | str] | None:
+    found = replay_after_seed(run)
+    if found is None:
+        return None
+    episodes, after, resolved = found
     torch.manual_seed(0)  # the posterior samples its stochastic state
     obs, act = spaces(episodes, objects=episodes["object_pos"].shape[2])
-    agent, resolved = load_run_agent(run, obs, act)
-    # Each replay episode's last frame, from episodes.csv (one row per episode, in order).
-    frames = pd.read_csv(run / "episodes.csv")["frame"].to_numpy()
-    if len(frames) != len(episodes["rgb"]):
-        raise SystemExit(f"{run}: {len(episodes['rgb'])} replay episodes, {len(frames)} rows")
-    after = frames > resolved["run"]["seed_frames"]
+    agent, _ = load_run_agent(run, obs, act)
     latents, eef, cube, moved = [], [], [], []
     for e in np.flatnonzero(after):
         batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in agent.batch_keys})

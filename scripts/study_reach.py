@@ -30,23 +30,32 @@ TABLE_TOP = np.array([0.0, 0.0, 0.8])
 NEAR = 0.05
 
 
-def reach(run: Path) -> dict[str, float] | None:
-    """None for a run without replay (the control) or not finished (its replay is being
-    written)."""
+def replay_after_seed(run: Path) -> tuple[dict, np.ndarray, dict] | None:
+    """A finished run's replay (checksums verified), which of its episodes end after the seed
+    phase, and its resolved config; None for a run without replay (the control) or not
+    finished (its replay is being written)."""
     config = yaml.safe_load((run / "config.yaml").read_text())
     if config["env_config"]["object_pos"]["source"] != "simulator":
         raise SystemExit(f"{run}: object positions estimated from masks, not the cube's")
     if not (run / "replay").is_dir() or not (run / "summary.json").exists():
         return None
-    episodes = Replay(run / "replay", capacity=sys.maxsize).read_all()  # checksums verified
+    episodes = Replay(run / "replay", capacity=sys.maxsize).read_all()
     # Each replay episode's last frame, from episodes.csv (one row per episode, in order).
     frames = pd.read_csv(run / "episodes.csv")["frame"].to_numpy()
     if len(frames) != len(episodes["proprio"]):
         raise SystemExit(f"{run}: {len(episodes['proprio'])} replay episodes, {len(frames)} rows")
     if episodes["proprio"].shape[-1] != PROPRIO_DIM:
         raise SystemExit(f"{run}: proprio of {episodes['proprio'].shape[-1]}, not the Panda's 25")
+    return episodes, frames > config["run"]["seed_frames"], config
+
+
+def reach(run: Path) -> dict[str, float] | None:
+    """None where `replay_after_seed` has no replay."""
+    found = replay_after_seed(run)
+    if found is None:
+        return None
+    episodes, after, _ = found
     closest, near, height, plane = [], [], [], []
-    after = frames > config["run"]["seed_frames"]
     for proprio, objects in zip(
         episodes["proprio"][after], episodes["object_pos"][after], strict=True
     ):
