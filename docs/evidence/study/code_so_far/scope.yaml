@@ -3,6 +3,7 @@ adapt:
 agents:
 - focus
 - dreamer
+- p2e
 budget: study
 container: docker://ghcr.io/focus-repro/focus:0.1.0
 controls:
