@@ -5,8 +5,8 @@ replay after the seed phase:
 - R² (pooled over x, y, z) of a ridge regression, fitted on even episodes and scored on odd
   ones, from the cube slot's latent, and from the background slot's, to the end effector's
   position and to the cube's: does the "object" latent follow the cube or the arm?
-- the exploration reward (the particle-based entropy of the cube slot's latent, k from the
-  run's config) over all those states: its mean on states where the cube has moved at least
+- the agent's exploration reward (FOCUS: the particle-based entropy of the object slots'
+  latents) over all those states: its mean on states where the cube has moved at least
   1 cm from its start against the rest, and on states with the end effector within 5 cm of
   the cube against the rest.
 
@@ -24,7 +24,6 @@ import numpy as np
 import torch
 from study_reach import EEF, NEAR, TABLE_TOP, replay_after_seed  # scripts/, beside this one
 
-from focus.agents.entropy import pbe_reward
 from focus.probe.train import spaces
 from focus.runner.recon import load_run_agent
 
@@ -51,27 +50,27 @@ def study(run: Path) -> dict[str, float | str] | None:
     found = replay_after_seed(run)
     if found is None:
         return None
-    episodes, after, resolved = found
+    episodes, after, _ = found
     torch.manual_seed(0)  # the posterior samples its stochastic state
     obs, act = spaces(episodes, objects=episodes["object_pos"].shape[2])
     agent, _ = load_run_agent(run, obs, act)
-    latents, eef, cube, moved = [], [], [], []
+    features, eef, cube, moved = [], [], [], []
     for e in np.flatnonzero(after):
         batch = agent.batch_tensors({k: episodes[k][e : e + 1] for k in agent.batch_keys})
-        feature = agent.wm.observe(batch)[0].feature()
-        latents.append(agent.wm.decoder.latents(feature)[0].float().numpy())  # (T, slots, L)
+        features.append(agent.wm.observe(batch)[0].feature()[0])  # (T, F)
         eef.append(episodes["proprio"][e][:, EEF] - TABLE_TOP)
         position = episodes["object_pos"][e][:, 0]
         cube.append(position)
         moved.append(np.linalg.norm(position - position[0], axis=1) >= MOVED)
-    lengths = [len(x) for x in latents]
+    lengths = [len(x) for x in features]
     episode = np.repeat(np.arange(len(lengths)), lengths)
     train = episode % 2 == 0
-    z, eef, cube = np.concatenate(latents), np.concatenate(eef), np.concatenate(cube)
-    moved = np.concatenate(moved)
+    feature = torch.cat(features)[:, None]  # (M, 1, F): every state one imagined step
+    z = agent.wm.decoder.latents(feature)[:, 0].float().numpy()  # (M, slots, L)
+    # The agent's own exploration reward (FOCUS: the object slots' entropy) over all states.
+    reward = agent.exploration.reward(feature, None, None)[:, 0].float().numpy()
+    eef, cube, moved = np.concatenate(eef), np.concatenate(cube), np.concatenate(moved)
     near = np.linalg.norm(eef - cube, axis=1) < NEAR
-    explore = resolved["agent_config"]["exploration"]
-    reward = pbe_reward(torch.as_tensor(z[:, 0]), explore["k"], explore["chunk_mb"]).numpy()
 
     def contrast(mask: np.ndarray) -> str:
         if not mask.any():

@@ -34,10 +34,11 @@ class Scope:
         return (*self.agents, *self.controls)
 
     def stage_envs(self, stage: str) -> tuple[str, ...]:
-        """The envs this config runs `stage` (explore, adapt, dense) on; none for a dense stage
-        without agents."""
+        """The envs this config runs `stage` (explore, adapt, dense) on; none for a stage
+        without agents (the workflow's adapt_targets and dense_targets, in envs)."""
+        adapt = self.adapt_envs if self.agents else ()
         dense = self.dense_envs if self.dense_agents else ()
-        return {"explore": self.envs, "adapt": self.adapt_envs, "dense": dense}[stage]
+        return {"explore": self.envs, "adapt": adapt, "dense": dense}[stage]
 
     def missing_env(self, env: str) -> str:
         return self.env_notes.get(

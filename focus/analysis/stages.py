@@ -117,9 +117,9 @@ def _figures(results: Path, scope: Scope, out: Path, protocol: str) -> list[Path
     if folder.exists():  # no figure left from a stage no longer run
         shutil.rmtree(folder)
     made: list[Path] = []
-    if scope.stage_envs("dense"):
+    if dense_envs := scope.stage_envs("dense"):
         dense = _read(data / "curves_dense.csv")
-        panels = [(env,) for env in scope.dense_envs]
+        panels = [(env,) for env in dense_envs]
         made += figures.curve_panels(
             dense,
             ["env"],

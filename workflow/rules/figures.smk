@@ -25,14 +25,12 @@ rule figures:
             category="Figures",
         ),
         adaptation=report(
-            figure_files(["adaptation"] if config["adapt"]["envs"] else []),
+            figure_files(["adaptation"] if adapt_targets() else []),
             caption="../report/adaptation.rst",
             category="Figures",
         ),
         dense=report(
-            figure_files(
-                ["dense_tasks"] if config["dense"]["envs"] and config["dense"]["agents"] else []
-            ),
+            figure_files(["dense_tasks"] if dense_targets() else []),
             caption="../report/dense_tasks.rst",
             category="Figures",
         ),
