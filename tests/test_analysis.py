@@ -62,11 +62,11 @@ def _scope(tmp_path: Path, seeds: list[int], offline: dict | None = None, protoc
     return load_scope(scope_file)
 
 
-def _control_pixels(png: Path) -> int:
-    """Pixels of exactly the control's colour (markers and legend; text antialiasing on white
+def _agent_pixels(png: Path, agent: str = published.CONTROL) -> int:
+    """Pixels of exactly the agent's colour (markers and legend; text antialiasing on white
     makes only greys)."""
     rgb = np.round(plt.imread(png)[..., :3] * 255).astype(int)
-    colour = [int(AGENT_COLOURS[published.CONTROL][i : i + 2], 16) for i in (1, 3, 5)]
+    colour = [int(AGENT_COLOURS[agent][i : i + 2], 16) for i in (1, 3, 5)]
     return int((rgb == colour).all(-1).sum())
 
 
@@ -210,7 +210,7 @@ def test_figures_and_report(synthetic):
     assert "![adaptation]" not in text
     assert "| rs_stack | red | 10 | 0.750 / 0.250 | 0.0100 / 0.0200 / — | yes | yes |" in text
     assert (
-        _control_pixels(out / "text" / "figures" / "exploration_over_time.png") == 0
+        _agent_pixels(out / "text" / "figures" / "exploration_over_time.png") == 0
     )  # no control runs
 
 
@@ -238,6 +238,31 @@ def test_stages_the_config_does_not_run_get_no_figure(synthetic, tmp_path):
         assert "This config runs no `dense` stage, so no dense tasks figure." in text
         assert "This config runs no `adapt` stage, so no adaptation figure." in text
         assert "![dense_tasks]" not in text and "![exploration_over_time]" in text
+
+
+def test_a_report_takes_only_the_runs_its_config_plans(synthetic):
+    """Runs of an earlier, wider config in the same results folder (an agent, a seed, a dense
+    env it does not plan) are in none of the report's data, tables or figures."""
+    results, scope, out = synthetic
+    _run(results, "explore", "rs_lift", "apt", 0, [_episode(250, 1, 0.9)])
+    _run(results, "explore", "rs_lift", "focus", 2, [_episode(250, 1, 0.9)])
+    _run(results, "dense", "rs_stack", "dreamer", 0, [_episode(250, 0, 0, 9.0)])
+    stages.run_aggregate(results, scope, out)
+    runs = pd.read_csv(out / "text" / "data" / "runs.csv")
+    planned = [("dense", "focus", 0), ("dense", "focus", 1), ("explore", "dreamer", 0)]
+    planned += [("explore", "focus", 0), ("explore", "focus", 1)]
+    assert sorted(zip(runs.stage, runs.agent, runs.seed, strict=True)) == planned
+    explore = pd.read_csv(out / "text" / "data" / "curves_exploration.csv")
+    assert set(explore.agent) == {"focus", "dreamer"}
+    focus = explore[(explore.agent == "focus") & (explore.metric == "contact")].set_index("frame")
+    assert focus.loc[250, "mean"] == pytest.approx(0.15) and focus.loc[250, "seeds"] == 2
+    assert set(pd.read_csv(out / "text" / "data" / "curves_dense.csv").env) == {"rs_lift"}
+    t2 = pd.read_csv(out / "text" / "data" / "table2_exploration.csv")
+    contact = t2[(t2.agent == "focus") & (t2.metric == "contact")].iloc[0]
+    assert contact["mean"] == pytest.approx(0.2) and contact["seeds"] == 2
+    stages.run_figures(results, scope, out)
+    figure = out / "text" / "figures" / "exploration_over_time.png"
+    assert _agent_pixels(figure, "apt") == 0 and _agent_pixels(figure, "focus") > 50
 
 
 def test_snakemake_report_has_the_reports_captions():
@@ -290,7 +315,7 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     latex = (out / "text" / "tables" / "table1_sparse_found.tex").read_text()
     assert r"Random (our control) & 0.00 $\pm$ 0.00 (---) \\" in latex
     stages.run_figures(results, scope, out)
-    assert _control_pixels(out / "text" / "figures" / "exploration_over_time.png") > 50
+    assert _agent_pixels(out / "text" / "figures" / "exploration_over_time.png") > 50
     report = stages.run_report(results, scope, out).read_text()
     assert "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |" in report
     assert "| Random (our control) | 0.00 ± 0.00 (—) |" in report

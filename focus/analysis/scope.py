@@ -40,6 +40,19 @@ class Scope:
         dense = self.dense_envs if self.dense_agents else ()
         return {"explore": self.envs, "adapt": adapt, "dense": dense}[stage]
 
+    def stage_agents(self, stage: str) -> tuple[str, ...]:
+        """Who runs `stage`: the explorers, the agents (adapt), or the dense agents."""
+        return {"explore": self.explorers, "adapt": self.agents, "dense": self.dense_agents}[stage]
+
+    def covers(self, stage: str, env: str, agent: str, seed: int) -> bool:
+        """Whether this config plans the run; a results folder may also hold runs of an
+        earlier, wider config, which its report must not mix in."""
+        return (
+            env in self.stage_envs(stage)
+            and agent in self.stage_agents(stage)
+            and seed in self.seeds
+        )
+
     def missing_env(self, env: str) -> str:
         return self.env_notes.get(
             env, f"not in this pipeline config; add `{env}` to its `envs:` to run it."

@@ -31,10 +31,13 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
 
 
 def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
-    """Tidy data under `out/data/` and Tables 1 and 2 under `out/tables/`."""
+    """Tidy data under `out/data/` and Tables 1 and 2 under `out/tables/`, of the runs the
+    scope plans only."""
     data = out / "data"
     data.mkdir(parents=True, exist_ok=True)
     runs = aggregate.find_runs(results)
+    planned = [scope.covers(r.stage, r.env, r.agent, r.seed) for r in runs.itertuples()]
+    runs = runs[pd.Series(planned, index=runs.index, dtype=bool)]
     runs.to_csv(data / "runs.csv", index=False)
     explore = aggregate.episodes(runs, "explore")
     found = aggregate.sparse_found(explore)
