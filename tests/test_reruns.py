@@ -15,6 +15,7 @@ import torch
 import yaml
 from helpers import focus_process
 
+from focus import provenance
 from focus.cli import main
 from focus.files import checkpoint
 from focus.files.rundir import RunDirectory, RunDirError
@@ -150,6 +151,11 @@ def test_kill_inside_every_write_then_a_clean_rerun(tmp_path):
     assert _frames_of(checkpoint.milestone_path(folder, 200)) == 200
     assert not list(run_dir.rglob("*.tmp"))
     assert "moved its contents" not in done.stderr  # each rerun resumed the same run
+    # Each session that restored and ran, from where it began (the third one died inside
+    # the restore); the summary's code is the first one's.
+    sessions = summary["sessions"]
+    assert [s["began_at_frame"] for s in sessions] == [0, 200, 200, 300]
+    assert summary["code"] == sessions[0]["code"] == provenance.code()
 
 
 @pytest.mark.slow

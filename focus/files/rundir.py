@@ -5,7 +5,10 @@ releases it when the holder dies, even by kill -9); a second writer gets one lin
 holder's pid. A run directory records the fingerprint of what produced it (the resolved config
 and the code of the training stages); `claim` compares it with this invocation's: the same
 fingerprint resumes or reuses the run, another one moves the old contents aside (never deletes
-them) and starts afresh. Files are written whole or not at all (`atomic_write`).
+them) and starts afresh. A run may take several sessions (killed, requeued, resumed):
+`sessions.json` records each one's code and starting frame, since only the training code's
+digest, not the commit, must stay the same across them. Files are written whole or not at all
+(`atomic_write`).
 
 Standard library only.
 """
@@ -26,6 +29,7 @@ from focus.errors import FocusError
 LOCK = ".lock"
 FINGERPRINT = "fingerprint.json"
 SUMMARY = "summary.json"
+SESSIONS = "sessions.json"
 Claim = Literal["fresh", "resume", "finished"]
 
 
@@ -130,6 +134,14 @@ class RunDirectory:
             f"focus: {self.path} {why}: moved its contents to {aside}; starting afresh",
             file=sys.stderr,
         )
+
+    def record_session(self, entry: dict[str, Any]) -> list[dict[str, Any]]:
+        """Appends this session's `entry` to `sessions.json` (a fresh claim moved any earlier
+        one aside) and returns every session's, the first first."""
+        recorded = read_json(self.path / SESSIONS)
+        sessions = [*(recorded or {}).get("sessions", []), entry]
+        atomic_write(self.path / SESSIONS, json.dumps({"sessions": sessions}, indent=2))
+        return sessions
 
     def summary(self) -> dict[str, Any]:
         summary = read_json(self.path / SUMMARY)

@@ -12,6 +12,7 @@ session (envs, agent, replay, logs, restored state); `focus.runner.train.train` 
 from __future__ import annotations
 
 import csv
+import datetime
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -169,7 +170,7 @@ class Run:
                 if self.cfg.envs.eval_workers and self.learns:
                     eval_num = min(self.cfg.envs.eval_workers, self.cfg.eval_episodes)
                     eval_envs = self._open_envs(eval_num, opened)
-                summary = self._run(envs, eval_envs)
+                summary = self._run(run_dir, envs, eval_envs)
             except EnvWorkerError as err:
                 raise EnvWorkerError(
                     f"{err}\nthe run stopped; rerunning the same command resumes it from "
@@ -193,8 +194,15 @@ class Run:
         opened.append(envs)
         return envs
 
-    def _run(self, envs: EnvBatch, eval_envs: EnvBatch) -> dict[str, Any]:
+    def _run(self, run_dir: RunDirectory, envs: EnvBatch, eval_envs: EnvBatch) -> dict[str, Any]:
         session = self._open_session(envs, eval_envs)
+        sessions = run_dir.record_session(
+            {
+                "code": provenance.code(),  # now: the checkout may move on during the session
+                "began_at_frame": session.counters.frames,
+                "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            }
+        )
         began = time.monotonic()
         try:
             train(session, self.cfg)
@@ -202,7 +210,7 @@ class Run:
             session.scalars.close()
             if session.replay is not None:
                 session.replay.close()
-        return self._summary(session, time.monotonic() - began)
+        return self._summary(session, time.monotonic() - began, sessions)
 
     def _open_session(self, envs: EnvBatch, eval_envs: EnvBatch) -> Session:
         """The envs' agent, replay and logs, restored from the newest checkpoint if any."""
@@ -276,7 +284,9 @@ class Run:
         if self.cfg.keep_replay:
             self.s.replay.link_from(source / "replay")
 
-    def _summary(self, session: Session, wall: float) -> dict[str, Any]:
+    def _summary(
+        self, session: Session, wall: float, sessions: list[dict[str, Any]]
+    ) -> dict[str, Any]:
         counters = session.counters
         with (self.dir / "episodes.csv").open(newline="") as f:
             episodes = list(csv.DictReader(f))
@@ -298,7 +308,8 @@ class Run:
             "wall_seconds_last_session": wall,
             "wall_seconds_by_part": session.timings.seconds,
             "background_seconds": session.background_seconds(),
-            "code": provenance.code(),
+            "code": sessions[0]["code"],  # where the run began; every session's below
+            "sessions": sessions,
         }
 
 
