@@ -245,7 +245,8 @@ def _analysis(args: argparse.Namespace) -> None:
         print(f"tables and data in {out}")
     elif args.command == "figures":
         made = stages.run_figures(results, scope, out)
-        print(f"{len(made)} figure files in {out / 'figures'}")
+        folders = ", ".join(str(out / protocol / "figures") for protocol in scope.protocols)
+        print(f"{len(made)} figure files in {folders}")
     else:
         print(f"report: {stages.run_report(results, scope, out)}")
 

@@ -4,7 +4,9 @@
 # seed frames, `small` agents, two seeds (config/study.yaml). Estimated from the quick
 # pipeline's measured costs (an rs_lift agent step about 36 ms, a `small` update up to 0.4 s
 # on one core): about 0.06 core-seconds a frame for a learning run, so 8 learning runs and 2
-# controls of 30k frames are about 4 core-hours, two hours on two cores.
+# controls of 30k frames are about 4 core-hours, two hours on two cores. Measured: about three
+# hours per protocol on a 2-core AMD EPYC, two runs side by side (FOCUS about 75 min a run,
+# the other agents 24-35 min, a control 10 min; docs/evidence/README.md).
 budget: study
 agent_preset: small
 explore: {frames: 30000}
