@@ -254,7 +254,8 @@ def test_ci_pipeline_end_to_end(tmp_path):
     text = html.read_text()
     for name in ("exploration_over_time", "adaptation", "dense_tasks", "probe_grid", "table2"):
         assert CAPTIONS[name].split(" ±")[0] in text, name
-    assert "Nothing to be done" in _snakemake(*where).stdout + _snakemake(*where).stderr
+    again = _snakemake(*where)
+    assert "Nothing to be done" in again.stdout + again.stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
     # (Snakemake compares content checksums, so a mere touch would not count).
     agent_file = ROOT / "config" / "agents" / "dreamer.yaml"
