@@ -202,8 +202,16 @@ def _assert_our_cells(config: dict, reports: Path, protocol: str) -> None:
     }
 
 
+STAGES = ("explore", "dense")  # FOCUS's runs under `code` in the pipeline test
+
+
 @pytest.mark.slow
 def test_ci_pipeline_end_to_end(tmp_path):
+    """config/ci.yaml's whole DAG under `text`; then, in the same results, FOCUS's `code`
+    explore and dense jobs: their runs see object positions, and only the code protocol's
+    jobs are planned beside text's finished ones. (Every agent's exploration, adaptation, the
+    probe and the offline path under `code`: tests/test_protocols.py, tests/test_probe.py;
+    recon under `code` runs in the study and paper pipelines only.)"""
     results, reports = tmp_path / "results", tmp_path / "reports"
     where = [
         "--configfile",
@@ -213,41 +221,33 @@ def test_ci_pipeline_end_to_end(tmp_path):
         f"reports={reports}",
     ]
     _snakemake(*where)
-    assert_card(results / "envcheck" / "rs_lift")  # the env check of both protocols
+    assert_card(results / "envcheck" / "rs_lift")  # the env check: a card for each protocol
     config = pipeline_config("ci.yaml")
-    assert config["protocols"] == ["text", "code"]
+    assert config["protocols"] == ["text"]
     report = (reports / "REPORT.md").read_text()
     assert "CI SCALE" in report
     # rs_stack, the ManiSkill envs, P2E and APT: a line each
     assert report.count("did not run:") == 6
-    sections = dict(zip(("text", "code"), report.split("## Protocol `")[1:], strict=True))
-    for protocol, section in sections.items():
-        assert section.startswith(f"{protocol}`: {load_protocol(protocol).summary}")
-        own = reports / protocol
-        for stem in ("table1_sparse_found", "table2_exploration"):
-            for ext in ("md", "tex"):
-                assert (own / "tables" / f"{stem}.{ext}").stat().st_size > 0
-        figures = ["dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"]
-        for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
-            for ext in ("png", "pdf"):
-                assert (own / "figures" / f"{name}.{ext}").stat().st_size > 1000
-        _assert_our_cells(config, reports, protocol)
-        assert f"### World-model probe ({protocol})" in section
-        assert "| rs_lift | cube |" in section and "- rs_lift: preset `small`, 6 updates" in section
-        for agent in [*config["agents"], CONTROL]:  # ours, then the paper's (— for the control)
-            label = re.escape(published.AGENT_LABELS[agent])
-            assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", section), agent
-        assert "| Red cube | FOCUS | " in section.split("### Against the random control")[1]
-        images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", section)
-        assert len(images) == 6 and all((reports / image).exists() for image in images)
-        assert all(image.startswith(f"{protocol}/figures/") for image in images)
-    # The code protocol's runs saw object positions and RGB only; the text protocol's not.
-    for protocol, positions in (("text", False), ("code", True)):
-        run = results / protocol / "explore" / "rs_lift" / "focus" / "seed0"
-        agent_config = yaml.safe_load((run / "config.yaml").read_text())["agent_config"]
-        assert agent_config["object_pos"]["encoder"] is positions
-        assert agent_config["depth"] is not positions
-        assert ("object_pos_loss" in (run / "train.csv").read_text()) is positions
+    (section,) = report.split("## Protocol `")[1:]
+    assert section.startswith(f"text`: {load_protocol('text').summary}")
+    own = reports / "text"
+    for stem in ("table1_sparse_found", "table2_exploration"):
+        for ext in ("md", "tex"):
+            assert (own / "tables" / f"{stem}.{ext}").stat().st_size > 0
+    figures = ["dense_tasks", "adaptation", "exploration_over_time", "reconstructions_rs_lift"]
+    for name in [*figures, "probe_curves_rs_lift", "probe_grid_rs_lift"]:
+        for ext in ("png", "pdf"):
+            assert (own / "figures" / f"{name}.{ext}").stat().st_size > 1000
+    _assert_our_cells(config, reports, "text")
+    assert "### World-model probe (text)" in section
+    assert "| rs_lift | cube |" in section and "- rs_lift: preset `small`, 6 updates" in section
+    for agent in [*config["agents"], CONTROL]:  # ours, then the paper's (— for the control)
+        label = re.escape(published.AGENT_LABELS[agent])
+        assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", section), agent
+    assert "| Red cube | FOCUS | " in section.split("### Against the random control")[1]
+    images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", section)
+    assert len(images) == 6 and all((reports / image).exists() for image in images)
+    assert all(image.startswith("text/figures/") for image in images)
     # Snakemake's HTML report: every figure and table, captioned as REPORT.md captions them.
     html = tmp_path / "report.html"
     _snakemake("--report", str(html), *where)
@@ -265,28 +265,57 @@ def test_ci_pipeline_end_to_end(tmp_path):
         counts = _job_counts(_snakemake("-n", *where).stdout)
     finally:
         agent_file.write_text(original)
-    assert counts == {  # Dreamer's runs under each protocol, and the probe and recon (its model)
-        "explore": 2,
-        "adapt": 2,
-        "dense": 2,
-        "probe": 2,
-        "recon": 2,
+    assert counts == {  # Dreamer's runs, and the probe and recon (its model)
+        "explore": 1,
+        "adapt": 1,
+        "dense": 1,
+        "probe": 1,
+        "recon": 1,
         "aggregate": 1,
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 14,
+        "total": 9,
     }
+    # The code protocol beside it: its runs are its own (results/code/), and its FOCUS saw
+    # object positions and RGB only, exploring and on the dense task, the text protocol's not.
+    both = [*where, "protocols=[text, code]"]
+    code_runs = [results / "code" / stage / "rs_lift" / "focus" / "seed0" for stage in STAGES]
+    _snakemake(*(str(run / "summary.json") for run in code_runs), *both)
+    for protocol, positions in (("text", False), ("code", True)):
+        for stage in STAGES:
+            run = results / protocol / stage / "rs_lift" / "focus" / "seed0"
+            agent_config = yaml.safe_load((run / "config.yaml").read_text())["agent_config"]
+            assert agent_config["object_pos"]["encoder"] is positions
+            assert agent_config["depth"] is not positions
+            assert ("object_pos_loss" in (run / "train.csv").read_text()) is positions
+    plan = _snakemake("-n", *both).stdout
+    assert _job_counts(plan) == {
+        "explore": 2,  # Dreamer and the control; FOCUS's is done, and its dense run
+        "adapt": 2,
+        "dense": 1,
+        "probe_data": 1,
+        "probe": 1,
+        "recon": 1,
+        "scope": 1,  # the effective config names both protocols now
+        "aggregate": 1,
+        "figures": 1,
+        "report": 1,
+        "all": 1,
+        "total": 13,
+    }
+    assert "protocol=text" not in plan
     # Changing the code protocol reruns its jobs only: the text protocol's run directories
     # are its own, and none of them is planned.
     protocol_file = ROOT / "config" / "protocols" / "code.yaml"
     original = protocol_file.read_text()
     try:
         protocol_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
-        plan = _snakemake("-n", *where).stdout
+        plan = _snakemake("-n", *both).stdout
     finally:
         protocol_file.write_text(original)
     assert "protocol=code" in plan and "protocol=text" not in plan
+    assert _job_counts(plan)["explore"] == 3  # FOCUS's code run is stale now
 
 
 @pytest.mark.slow
@@ -301,8 +330,9 @@ def test_jobs_run_the_checkout_they_belong_to(tmp_path):
     for name in tracked:
         (copy / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / name, copy / name)
-    card = tmp_path / "results" / "envcheck" / "rs_lift" / "card.json"
+    run = tmp_path / "results" / "text" / "explore" / "rs_lift" / CONTROL / "seed0"
     paths = [f"results={tmp_path / 'results'}", f"reports={tmp_path / 'reports'}"]
-    _snakemake(str(card), "--configfile", "config/ci.yaml", "--config", *paths, cwd=copy)
-    code = json.loads(card.read_text())["code"]
+    target = str(run / "summary.json")  # the cheapest job: the control simulates only
+    _snakemake(target, "--configfile", "config/ci.yaml", "--config", *paths, cwd=copy)
+    code = json.loads((run / "summary.json").read_text())["code"]
     assert code == {"package": str(copy / "focus"), "commit": None}
