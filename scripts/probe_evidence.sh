@@ -3,15 +3,34 @@
 # issue 10's search (the `quick` budget's data and `small` models, 42 training episodes, 5000
 # updates), both envs side by side, one thread each. About 1 h 10 min on 2 CPU cores.
 # PROTOCOL=code (config/protocols/) writes docs/evidence/code/ from results/evidence/code.
+# SEED=k (data and models; default 0) writes docs/evidence/seeds/<protocol>_seed<k>/ and
+# compares it with seed 0 at UPDATES (default 5000; a multiple of 500, the evaluations' step,
+# up to seed 0's 5000) in docs/evidence/seeds/<protocol>_seed<k>_vs_seed0/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$PWD/.venv/bin:$PATH"
 PROTOCOL=${PROTOCOL:-text}
-if [ "$PROTOCOL" = text ]; then OUT=docs/evidence; else OUT=docs/evidence/$PROTOCOL; fi
-RESULTS=${RESULTS:-results/evidence/$PROTOCOL}
+SEED=${SEED:-0}
+UPDATES=${UPDATES:-5000}
+if [ "$PROTOCOL" = text ]; then FIRST=docs/evidence; else FIRST=docs/evidence/$PROTOCOL; fi
+if [ "$SEED" -eq 0 ] && [ "$UPDATES" -ne 5000 ]; then
+    echo "seed 0 is the evidence at 5000 updates; UPDATES=$UPDATES is for another SEED" >&2
+    exit 1
+fi
+if [ $((UPDATES % 500)) -ne 0 ] || [ "$UPDATES" -gt 5000 ]; then
+    echo "UPDATES=$UPDATES: a multiple of 500 up to 5000 (seed 0's evaluations)" >&2
+    exit 1
+fi
+if [ "$SEED" -eq 0 ]; then
+    OUT=$FIRST
+    RESULTS=${RESULTS:-results/evidence/$PROTOCOL}
+else
+    OUT=docs/evidence/seeds/${PROTOCOL}_seed$SEED
+    RESULTS=${RESULTS:-results/evidence/${PROTOCOL}_seed$SEED}
+fi
 mkdir -p "$RESULTS"
-SEARCH=(--protocol "$PROTOCOL" --set probe.train_episodes=42 --set probe.updates=5000
-    --set probe.eval_every=500)
+SEARCH=(--protocol "$PROTOCOL" --seed "$SEED" --set probe.train_episodes=42
+    --set probe.updates="$UPDATES" --set probe.eval_every=500)
 pids=()
 for env in rs_lift rs_stack; do
     (
@@ -26,3 +45,8 @@ for pid in "${pids[@]}"; do  # a failed env stops the script (its log says why)
     wait "$pid"
 done
 focus probe-summary --results "$RESULTS" --out "$OUT"
+if [ "$SEED" -ne 0 ]; then
+    focus probe-compare --updates "$UPDATES" --window 1000 \
+        --out "docs/evidence/seeds/${PROTOCOL}_seed${SEED}_vs_seed0" \
+        --run "${PROTOCOL}_seed0=$FIRST" --run "${PROTOCOL}_seed$SEED=$OUT"
+fi

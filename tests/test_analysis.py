@@ -242,12 +242,30 @@ def test_stages_the_config_does_not_run_get_no_figure(synthetic, tmp_path):
 
 def test_a_report_takes_only_the_runs_its_config_plans(synthetic):
     """Runs of an earlier, wider config in the same results folder (an agent, a seed, a dense
-    env it does not plan) are in none of the report's data, tables or figures."""
+    env, a probe and a reconstruction of an env it does not plan) are in none of the report's
+    data, tables or figures."""
     results, scope, out = synthetic
     _run(results, "explore", "rs_lift", "apt", 0, [_episode(250, 1, 0.9)])
     _run(results, "explore", "rs_lift", "focus", 2, [_episode(250, 1, 0.9)])
     _run(results, "dense", "rs_stack", "dreamer", 0, [_episode(250, 0, 0, 9.0)])
+    for env in ("rs_lift", "rs_stack"):  # the config probes and reconstructs rs_lift only
+        probe_dir, recon_dir = results / "text" / "probe" / env, results / "text" / "recon" / env
+        probe_dir.mkdir(parents=True)
+        recon_dir.mkdir(parents=True)
+        row = (env, 6, "focus", "posterior", "moved", "cube", "iou", 0.5, 4)
+        pd.DataFrame([row], columns=METRIC_FIELDS).to_csv(probe_dir / "metrics.csv", index=False)
+        settings = {"preset": "small", "moved_distance": 0.02, "moved_angle": 0.2}
+        seconds = {"focus": 1.0, "dreamer": 1.0}
+        probe_json = {"env": env, "probe": settings, "updates": 6, "seconds_per_update": seconds}
+        (probe_dir / "probe.json").write_text(json.dumps(probe_json))
+        recon = [(env, "focus", "heldout", "cube", "rgb_mse", 0.1)]
+        columns = ["env", "model", "split", "object", "metric", "value"]
+        pd.DataFrame(recon, columns=columns).to_csv(recon_dir / "recon_error.csv", index=False)
     stages.run_aggregate(results, scope, out)
+    for name in ("probe_metrics", "probe_runs", "recon_errors"):
+        assert set(pd.read_csv(out / "text" / "data" / f"{name}.csv").env) == {"rs_lift"}, name
+    assert "rs_lift" in (probe_table := (out / "text" / "tables" / "probe.md").read_text())
+    assert "rs_stack" not in probe_table
     runs = pd.read_csv(out / "text" / "data" / "runs.csv")
     planned = [("dense", "focus", 0), ("dense", "focus", 1), ("explore", "dreamer", 0)]
     planned += [("explore", "focus", 0), ("explore", "focus", 1)]

@@ -232,3 +232,16 @@ def test_the_fingerprint_names_every_argument_that_makes_a_run(tmp_path):
     assert all(v["code"] == base["code"] and v["config"] != base["config"] for v in variants)
     assert len({v["config"] for v in variants}) == len(variants)
     assert fingerprint() == base and not (tmp_path / "run").exists()
+
+
+def test_a_runs_code_is_the_session_that_began_the_frames_it_kept():
+    """A session killed before its first checkpoint left no frames: the summary names the
+    next one to start at frame 0; a run directory older than sessions.json names its first
+    recorded session."""
+    from focus.runner.loop import _began
+
+    killed, restarted, resumed = (
+        {"began_at_frame": f, "code": c} for f, c in ((0, "a"), (0, "b"), (200, "c"))
+    )
+    assert _began([killed, restarted, resumed])["code"] == "b"
+    assert _began([resumed, {"began_at_frame": 400, "code": "d"}])["code"] == "c"

@@ -202,16 +202,17 @@ def _assert_our_cells(config: dict, reports: Path, protocol: str) -> None:
     }
 
 
-STAGES = ("explore", "dense")  # FOCUS's runs under `code` in the pipeline test
+CODE_RUNS = (("explore",), ("adapt", "push"), ("dense",))  # FOCUS's under `code` in the test
 
 
 @pytest.mark.slow
 def test_ci_pipeline_end_to_end(tmp_path):
     """config/ci.yaml's whole DAG under `text`; then, in the same results, FOCUS's `code`
-    explore and dense jobs: their runs see object positions, and only the code protocol's
-    jobs are planned beside text's finished ones. (Every agent's exploration, adaptation, the
-    probe and the offline path under `code`: tests/test_protocols.py, tests/test_probe.py;
-    recon under `code` runs in the study and paper pipelines only.)"""
+    runs of each training stage and the code protocol's probe data: the runs see object
+    positions, and only the code protocol's jobs are planned beside text's finished ones.
+    (Every agent's exploration and Dreamer's adaptation under `code`: tests/test_protocols.py;
+    probe training on code settings: tests/test_probe.py; recon under `code` and a whole
+    offline run under `code` run in no test.)"""
     results, reports = tmp_path / "results", tmp_path / "reports"
     where = [
         "--configfile",
@@ -278,23 +279,37 @@ def test_ci_pipeline_end_to_end(tmp_path):
         "total": 9,
     }
     # The code protocol beside it: its runs are its own (results/code/), and its FOCUS saw
-    # object positions and RGB only, exploring and on the dense task, the text protocol's not.
+    # object positions and RGB only in every stage, the text protocol's not.
     both = [*where, "protocols=[text, code]"]
-    code_runs = [results / "code" / stage / "rs_lift" / "focus" / "seed0" for stage in STAGES]
-    _snakemake(*(str(run / "summary.json") for run in code_runs), *both)
+
+    def focus_run(protocol: str, stage: str, *task: str) -> Path:
+        return results / protocol / stage / "rs_lift" / Path(*task) / "focus" / "seed0"
+
+    code_data = results / "code" / "probe" / "rs_lift" / "data" / "dataset.json"
+    targets = [str(focus_run("code", *run) / "summary.json") for run in CODE_RUNS]
+    _snakemake(*targets, str(code_data), *both)
     for protocol, positions in (("text", False), ("code", True)):
-        for stage in STAGES:
-            run = results / protocol / stage / "rs_lift" / "focus" / "seed0"
-            agent_config = yaml.safe_load((run / "config.yaml").read_text())["agent_config"]
+        for run in CODE_RUNS:
+            run_dir = focus_run(protocol, *run)
+            agent_config = yaml.safe_load((run_dir / "config.yaml").read_text())["agent_config"]
             assert agent_config["object_pos"]["encoder"] is positions
             assert agent_config["depth"] is not positions
-            assert ("object_pos_loss" in (run / "train.csv").read_text()) is positions
+            if json.loads((run_dir / "summary.json").read_text())["updates"] == 0:
+                assert (protocol, run[0]) == (
+                    "code",
+                    "adapt",
+                )  # a fresh seed phase (AUTHORS-CODE N1)
+                continue
+            assert ("object_pos_loss" in (run_dir / "train.csv").read_text()) is positions
+    code_env = json.loads(code_data.read_text())["env_config"]  # recorded under code's settings
+    assert (
+        code_env["metrics"]["contact"] == "per_frame" and code_env["sim"]["cube_half_size"] == 0.025
+    )
     plan = _snakemake("-n", *both).stdout
-    assert _job_counts(plan) == {
-        "explore": 2,  # Dreamer and the control; FOCUS's is done, and its dense run
-        "adapt": 2,
+    assert _job_counts(plan) == {  # FOCUS's runs and the probe data are done
+        "explore": 2,  # Dreamer and the control
+        "adapt": 1,
         "dense": 1,
-        "probe_data": 1,
         "probe": 1,
         "recon": 1,
         "scope": 1,  # the effective config names both protocols now
@@ -302,7 +317,7 @@ def test_ci_pipeline_end_to_end(tmp_path):
         "figures": 1,
         "report": 1,
         "all": 1,
-        "total": 13,
+        "total": 11,
     }
     assert "protocol=text" not in plan
     # Changing the code protocol reruns its jobs only: the text protocol's run directories

@@ -31,8 +31,8 @@ def run_aggregate(results: Path, scope: Scope, out: Path) -> None:
 
 
 def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
-    """Tidy data under `out/data/` and Tables 1 and 2 under `out/tables/`, of the runs the
-    scope plans only."""
+    """Tidy data under `out/data/` and Tables 1 and 2 under `out/tables/`, of the runs,
+    probes and reconstructions the scope plans only."""
     data = out / "data"
     data.mkdir(parents=True, exist_ok=True)
     runs = aggregate.find_runs(results)
@@ -62,8 +62,11 @@ def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
         pd.concat(exploration, ignore_index=True) if exploration else pd.DataFrame(columns=columns)
     )
     curves.to_csv(data / "curves_exploration.csv", index=False)
-    aggregate.recon_errors(results).to_csv(data / "recon_errors.csv", index=False)
+    recon = aggregate.recon_errors(results)
+    recon[recon.env.isin(scope.recon_envs)].to_csv(data / "recon_errors.csv", index=False)
     probe_metrics, probe_runs = probe.probe_metrics(results), probe.probe_runs(results)
+    probe_metrics = probe_metrics[probe_metrics.env.isin(scope.probe_envs)]
+    probe_runs = probe_runs[probe_runs.env.isin(scope.probe_envs)]
     probe_metrics.to_csv(data / "probe_metrics.csv", index=False)
     probe_runs.to_csv(data / "probe_runs.csv", index=False)
     probe_table = probe.probe_table(probe_metrics)

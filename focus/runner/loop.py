@@ -308,9 +308,17 @@ class Run:
             "wall_seconds_last_session": wall,
             "wall_seconds_by_part": session.timings.seconds,
             "background_seconds": session.background_seconds(),
-            "code": sessions[0]["code"],  # where the run began; every session's below
+            "code": _began(sessions)["code"],
             "sessions": sessions,
         }
+
+
+def _began(sessions: list[dict[str, Any]]) -> dict[str, Any]:
+    """The session whose frames the run kept from its start: the last one to begin at frame 0
+    (one killed before its first checkpoint left nothing), else the first recorded (a run
+    directory older than sessions.json)."""
+    fresh = [s for s in sessions if s["began_at_frame"] == 0]
+    return fresh[-1] if fresh else sessions[0]
 
 
 def run_stage(spec: RunSpec) -> dict[str, Any]:
