@@ -99,9 +99,9 @@ def test_probe_table_verdicts_on_synthetic_metrics():
     assert "| no | yes |" in text and "| — | — |" in text
 
 
-def _probe_run(folder, ious, env_config, focus_cfg):
+def _probe_run(folder, ious, env_config, focus_cfg, seed=0):
     """A probe run's files as the probe writes them: moved IoU of FOCUS at each update of
-    `ious`, its data's env config, the models' configs."""
+    `ious`, its data's env config and seed, the models' configs, its seed."""
     import pandas as pd
 
     rows = [["e", 0, "static_prior", "none", "moved", "a", "iou", 0.1, 10]]
@@ -111,8 +111,10 @@ def _probe_run(folder, ious, env_config, focus_cfg):
     folder.mkdir(parents=True)
     pd.DataFrame(rows, columns=pm.METRIC_FIELDS).to_csv(folder / "metrics.csv", index=False)
     (folder / "data").mkdir()
-    (folder / "data" / "dataset.json").write_text(json.dumps({"env_config": env_config}))
+    dataset = {"env_config": env_config, "seed": seed}
+    (folder / "data" / "dataset.json").write_text(json.dumps(dataset))
     summary = {"dataset": str(folder / "data"), "agent_configs": {"focus": focus_cfg}}
+    summary["seed"] = seed
     (folder / "probe.json").write_text(json.dumps(summary))
     return folder
 
@@ -131,18 +133,20 @@ def test_probe_comparison_scores_at_an_update_its_window_mean_and_what_differs(t
             {"depth": True},
         ),
         "rgb": _probe_run(tmp_path / "rgb", {2: 0.3, 3: 0.3, 4: 0.3}, env, {"depth": False}),
+        "seed1": _probe_run(tmp_path / "seed1", {4: 0.5}, env, {"depth": True}, seed=1),
     }
     path = write_comparison(runs, updates=4, window=1, out=tmp_path / "out")
     import pandas as pd
 
     table = pd.read_csv(tmp_path / "out" / "compare.csv").set_index("run")
-    assert table["iou_moved"].tolist() == [0.3, 0.6, 0.3]  # at 4, not ref's last (5)
-    assert table["iou_moved_mean"].tolist() == pytest.approx([0.35, 0.4, 0.3])  # 3 and 4
+    assert table["iou_moved"].tolist() == [0.3, 0.6, 0.3, 0.5]  # at 4, not ref's last (5)
+    assert table["iou_moved_mean"].tolist() == pytest.approx([0.35, 0.4, 0.3, 0.5])  # 3 and 4
     assert table.loc["ref", "evaluations"] == 2 and table.loc["ref", "prior_iou_moved"] == 0.1
     text = path.read_text()
     assert "| ref | — | a | 0.300 (0.350) / 0.100 |" in text
     assert "| cam | env: sim.camera.distance=1.3 | a | 0.600 (0.400) / 0.100 |" in text
     assert "| rgb | focus: depth=False | a |" in text
+    assert "| seed1 | probe+data: seed=1 | a | 0.500 (0.500) / 0.100 |" in text
     assert (tmp_path / "out" / "curves.png").stat().st_size > 10_000
     with pytest.raises(FocusError, match="run 'cam' reached 4 updates, not 5"):
         write_comparison(runs, updates=5, window=1, out=tmp_path / "again")

@@ -78,13 +78,15 @@ def _flat(tree: object, prefix: str = "") -> dict[str, object]:
 
 
 def _settings(folder: Path) -> dict[str, dict[str, object]] | None:
-    """A finished run's flattened settings: its dataset's env config and each model's."""
+    """A finished run's flattened settings: its seed and its dataset's, the dataset's env
+    config and each model's."""
     path = Path(folder) / "probe.json"
     if not path.exists():
         return None
     summary = json.loads(path.read_text())
     data = json.loads((Path(summary["dataset"]) / "dataset.json").read_text())
-    settings = {"env": _flat(data["env_config"])}
+    settings = {"probe": {"seed": summary["seed"]}, "data": {"seed": data["seed"]}}
+    settings["env"] = _flat(data["env_config"])
     settings.update({model: _flat(cfg) for model, cfg in summary["agent_configs"].items()})
     return settings
 
