@@ -5,7 +5,8 @@
 # PROTOCOL=code (config/protocols/) writes docs/evidence/code/ from results/evidence/code.
 # SEED=k (data and models; default 0) writes docs/evidence/seeds/<protocol>_seed<k>/ and
 # compares it with seed 0 at UPDATES (default 5000; a multiple of 500, the evaluations' step,
-# up to seed 0's 5000) in docs/evidence/seeds/<protocol>_seed<k>_vs_seed0/.
+# up to seed 0's 5000) in docs/evidence/seeds/<protocol>_seed<k>_vs_seed0/<env>/ (seed 0's
+# results/evidence/<protocol>/ must be there).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$PWD/.venv/bin:$PATH"
@@ -28,6 +29,10 @@ else
     OUT=docs/evidence/seeds/${PROTOCOL}_seed$SEED
     RESULTS=${RESULTS:-results/evidence/${PROTOCOL}_seed$SEED}
 fi
+if [ "$SEED" -ne 0 ] && [ ! -f "results/evidence/$PROTOCOL/probe/rs_stack/probe.json" ]; then
+    echo "no results/evidence/$PROTOCOL/probe/*/probe.json: run seed 0 first" >&2
+    exit 1
+fi
 mkdir -p "$RESULTS"
 SEARCH=(--protocol "$PROTOCOL" --seed "$SEED" --set probe.train_episodes=42
     --set probe.updates="$UPDATES" --set probe.eval_every=500)
@@ -45,8 +50,10 @@ for pid in "${pids[@]}"; do  # a failed env stops the script (its log says why)
     wait "$pid"
 done
 focus probe-summary --results "$RESULTS" --out "$OUT"
-if [ "$SEED" -ne 0 ]; then
-    focus probe-compare --updates "$UPDATES" --window 1000 \
-        --out "docs/evidence/seeds/${PROTOCOL}_seed${SEED}_vs_seed0" \
-        --run "${PROTOCOL}_seed0=$FIRST" --run "${PROTOCOL}_seed$SEED=$OUT"
+if [ "$SEED" -ne 0 ]; then  # each env against seed 0's run (scripts/probe_evidence.sh)
+    for env in rs_lift rs_stack; do
+        focus probe-compare --updates "$UPDATES" --window 1000 \
+            --out "docs/evidence/seeds/${PROTOCOL}_seed${SEED}_vs_seed0/$env" \
+            --run "seed0=results/evidence/$PROTOCOL/probe/$env" --run "seed$SEED=$RESULTS/probe/$env"
+    done
 fi
