@@ -152,7 +152,7 @@ def test_kill_inside_every_write_then_a_clean_rerun(tmp_path):
     assert not list(run_dir.rglob("*.tmp"))
     assert "moved its contents" not in done.stderr  # each rerun resumed the same run
     # Each session that restored and ran, from where it began (the third one died inside
-    # the restore); the summary's code is the first one's.
+    # the restore); the summary's code is the one that began at frame 0.
     sessions = summary["sessions"]
     assert [s["began_at_frame"] for s in sessions] == [0, 200, 200, 300]
     assert summary["code"] == sessions[0]["code"] == provenance.code()

@@ -294,11 +294,10 @@ def test_ci_pipeline_end_to_end(tmp_path):
             agent_config = yaml.safe_load((run_dir / "config.yaml").read_text())["agent_config"]
             assert agent_config["object_pos"]["encoder"] is positions
             assert agent_config["depth"] is not positions
-            if json.loads((run_dir / "summary.json").read_text())["updates"] == 0:
-                assert (protocol, run[0]) == (
-                    "code",
-                    "adapt",
-                )  # a fresh seed phase (AUTHORS-CODE N1)
+            fresh_seed_phase = (protocol, run[0]) == ("code", "adapt")  # AUTHORS-CODE N1
+            updates = json.loads((run_dir / "summary.json").read_text())["updates"]
+            assert (updates == 0) is fresh_seed_phase
+            if fresh_seed_phase:
                 continue
             assert ("object_pos_loss" in (run_dir / "train.csv").read_text()) is positions
     code_env = json.loads(code_data.read_text())["env_config"]  # recorded under code's settings
