@@ -29,6 +29,11 @@ recon:
 offline:
   dataset: "{results}/recordings/rs_stack"   # recorded by `focus offline-record`
   source: colour
+# The interval estimates of every exploration comparison (focus/analysis/intervals.py, with
+# rliable): percentile intervals of a stratified bootstrap over runs, `resamples` resamples
+# drawn from `seed` (the same runs give the same report, byte for byte), `confidence` their
+# coverage.
+statistics: {resamples: 2000, seed: 0, confidence: 0.95}
 # Why this pipeline config leaves an env out, and how to add it: one sentence each in the
 # report. An overlay cannot drop a key of this mapping, so the Snakefile keeps only the notes
 # of envs the run leaves out.

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import yaml
 
+from focus.analysis.intervals import Statistics
+from focus.config import build
 from focus.errors import FocusError
 
 
@@ -27,6 +29,7 @@ class Scope:
     recon_envs: tuple[str, ...]
     offline_source: str | None  # the mask source of the offline run; None: no offline run
     env_notes: dict[str, str]  # why an env is not planned, and how to add it
+    statistics: Statistics  # the bootstrap of the interval estimates
 
     @property
     def explorers(self) -> tuple[str, ...]:
@@ -79,6 +82,7 @@ def load_scope(path: Path) -> Scope:
             recon_envs=tuple(data["recon"]["envs"]),
             offline_source=(data["offline"] or {}).get("source"),
             env_notes=dict(data["env_notes"]),
+            statistics=build(Statistics, data["statistics"], "statistics"),
         )
     except KeyError as err:
         raise FocusError(

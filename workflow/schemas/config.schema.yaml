@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline config (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [budget, protocols, scale, envs, agents, controls, seeds, adapt, dense, probe, offline, recon, env_notes, results, container, reports, resources]
+required: [budget, protocols, scale, envs, agents, controls, seeds, adapt, dense, probe, offline, recon, statistics, env_notes, results, container, reports, resources]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   # Names are checked by workflow/rules/common.smk against the package's own list
@@ -80,6 +80,15 @@ properties:
     required: [envs]
     properties:
       envs: {type: array, uniqueItems: true, items: {$ref: "#/definitions/env"}}
+  statistics:
+    type: object
+    additionalProperties: false
+    required: [resamples, seed, confidence]
+    description: the bootstrap of the interval estimates (focus.analysis.intervals.Statistics)
+    properties:
+      resamples: {type: integer, minimum: 100, maximum: 1000000}
+      seed: {type: integer, minimum: 0}
+      confidence: {type: number, minimum: 0.5, maximum: 0.999}
   env_notes:
     type: object
     additionalProperties: {type: string}
