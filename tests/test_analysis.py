@@ -232,6 +232,10 @@ def test_stages_the_config_does_not_run_get_no_figure(synthetic, tmp_path):
         assert sorted(path.name for path in made) == [
             "exploration_over_time.pdf",
             "exploration_over_time.png",
+            "intervals_rs_lift.pdf",
+            "intervals_rs_lift.png",
+            "performance_profiles.pdf",
+            "performance_profiles.png",
         ]
         text = stages.run_report(results, scope, out).read_text()
         # The dense runs exist, but this config does not plan them.
@@ -309,7 +313,9 @@ def test_analysis_imports_no_torch_and_no_simulator():
 
 
 def test_the_random_control_in_tables_figure_and_report(tmp_path):
-    """FOCUS is above the control by more than the spread over seeds, Dreamer is not."""
+    """FOCUS is above the control, its interval excludes 0; Dreamer's includes 0. With two
+    seeds a bootstrap mean is one of three values, so the 95% interval of a difference runs
+    from the lowest to the highest difference of resampled means (each 1/16 likely)."""
     results = tmp_path / "results"
     contact = {"focus": (0.2, 0.2), "dreamer": (0.1, 0.2), published.CONTROL: (0.05, 0.15)}
     for agent, values in contact.items():
@@ -337,9 +343,22 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     report = stages.run_report(results, scope, out).read_text()
     assert "|  | Random (our control) | 0.10 ± 0.07 (—) | 0.20 ± 0.14 (—) |" in report
     assert "| Random (our control) | 0.00 ± 0.00 (—) |" in report
-    assert "| Red cube | FOCUS | +0.100 > 0.071 **above** | +0.200 > 0.141 **above** |" in report
-    assert "|  | Dreamer | +0.050, within ±0.141 | +0.100, within ±0.283 |" in report
-    # One seed each: no spread to compare.
+    # FOCUS 0.2, 0.2 against 0.05, 0.15: 0.2 - 0.15 to 0.2 - 0.05.
+    assert (
+        "| Red cube | FOCUS | +0.100 [+0.050, +0.150] **above** (P 1.000 [1.000, 1.000]) | "
+        "+0.200 [+0.100, +0.300] **above** (P 1.000 [1.000, 1.000]) | +0.000 [+0.000, +0.000]: "
+        "the interval includes no difference (P 0.500 [0.500, 0.500]) |"
+    ) in report
+    # Dreamer 0.1, 0.2: 0.1 - 0.15 to 0.2 - 0.05.
+    assert (
+        "|  | Dreamer | +0.050 [-0.050, +0.150]: the interval includes no difference | "
+        "+0.100 [-0.100, +0.300]: the interval includes no difference |"
+    ) in report
+    assert "| Red cube | FOCUS | mean | 0.200 [0.200, 0.200] | 0.400 [0.400, 0.400] |" in report
+    assert "|  | Random (our control) | mean | 0.100 [0.050, 0.150] |" in report
+    assert "![intervals_rs_lift](text/figures/intervals_rs_lift.png)" in report
+    assert f"*{CAPTIONS['performance_profiles']}*" in report
+    # One seed each: no interval.
     one = tmp_path / "one_seed"
     for agent, values in contact.items():
         _run(one / "results", "explore", "rs_lift", agent, 0, [_episode(250, 0, values[0])])
@@ -347,8 +366,10 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     stages.run_aggregate(one / "results", scope, one / "reports")
     stages.run_figures(one / "results", scope, one / "reports")
     report = stages.run_report(one / "results", scope, one / "reports").read_text()
-    assert "no spread to compare with: one seed, so no verdict." in report
+    assert "no interval can be given with one seed, so no verdict." in report
+    assert "One seed: no interval can be given, so each cell holds the run's value alone." in report
     assert "| Red cube | FOCUS | +0.150 | +0.300 |" in report
+    assert "| Red cube | FOCUS | mean | 0.200 | 0.400 |" in report
     assert "|  | Dreamer | +0.050 | +0.100 |" in report
 
 
@@ -380,23 +401,48 @@ def test_curve_panels_fit_the_y_axis_past_the_start_and_skip_undefined_metrics(t
     assert [p.name for p in made] == ["c.png", "c.pdf"]
 
 
-def test_small_differences_keep_two_digits_of_the_spread():
-    """Below 0.01 a cell carries the decimals that show the spread's first two digits."""
-    focus = pd.Series({"status": "ok", "mean": 0.00075, "std": 0.0001, "seeds": 2})
-    control = pd.Series({"status": "ok", "mean": 0.004, "std": 0.0004, "seeds": 2})
-    assert contrasts.versus(focus, control, 2) == "-0.00325 < -0.00050 **below**"
-    wide = pd.Series({"status": "ok", "mean": 0.5, "std": 0.1, "seeds": 2})
-    assert contrasts.versus(wide, control, 2) == "+0.496 > 0.100 **above**"
-    # No spread (one seed each): the difference's own first two digits.
-    one = pd.Series({"status": "ok", "mean": 0.0071, "std": 0.0, "seeds": 1})
-    other = pd.Series({"status": "ok", "mean": 0.004, "std": 0.0, "seeds": 1})
-    assert contrasts.versus(one, other, 2) == "+0.0031 (one seed)"
+def test_verdict_wording_from_the_interval_and_the_two_sd_rule_beside_it():
+    """**above** / **below** where the interval excludes 0, the interval includes no difference
+    where it does not; the two-sd rule's verdict where it differs; one seed: no interval. Small
+    differences keep the decimals that show the interval's first two digits."""
+
+    def cells(mean, std, seeds=2):
+        return pd.Series({"status": "ok", "mean": mean, "std": std, "seeds": seeds})
+
+    def comparison(difference, low, high, improvement=math.nan):
+        ends = {"improvement_low": improvement, "improvement_high": improvement}
+        return pd.Series(
+            {"difference": difference, "difference_low": low, "difference_high": high}
+            | {"improvement": improvement, **ends}
+        )
+
+    # FOCUS 0.3, 0.7 against 0.0, 0.2: the interval [0.1, 0.7] excludes 0; the two-sd rule's
+    # spread, (0.4 + 0.2) / sqrt(2) = 0.42, exceeds the difference 0.4.
+    focus, control = cells(0.5, 0.4 / math.sqrt(2)), cells(0.1, 0.2 / math.sqrt(2))
+    assert (
+        contrasts.versus(focus, control, comparison(0.4, 0.1, 0.7), 2)
+        == "+0.400 [+0.100, +0.700] **above** (two-sd rule: within)"
+    )
+    small = comparison(-0.00325, -0.0036, -0.0029, 0.0)
+    assert (
+        contrasts.versus(cells(0.00075, 0.0001), cells(0.004, 0.0004), small, 2, "paper +0.04")
+        == "-0.00325 [-0.00360, -0.00290] **below** (P 0.000 [0.000, 0.000]; paper +0.04)"
+    )
+    assert (
+        contrasts.versus(cells(0.15, 0.07), cells(0.1, 0.07), comparison(0.05, -0.05, 0.15), 2)
+        == "+0.050 [-0.050, +0.150]: the interval includes no difference"
+    )
+    # One seed each: no interval, and the difference's own first two digits.
+    one = comparison(0.0031, math.nan, math.nan)
+    assert contrasts.versus(cells(0.0071, 0, 1), cells(0.004, 0, 1), one, 2) == (
+        "+0.0031 (one seed: no interval)"
+    )
 
 
 def test_focus_against_each_agent_and_the_papers_order(tmp_path):
-    """FOCUS above Dreamer and below P2E beyond the spread; of the two pairs the paper orders
-    on contact ours keep one and reverse the other, neither of the three on ang_disp (all
-    ours are 0)."""
+    """FOCUS above Dreamer and below P2E, both intervals excluding 0; of the two pairs the paper
+    orders on contact ours keep one and reverse the other, neither of the three on ang_disp
+    (all ours are 0)."""
     results = tmp_path / "results"
     contact = {
         "focus": (0.3, 0.5),
@@ -416,25 +462,30 @@ def test_focus_against_each_agent_and_the_papers_order(tmp_path):
     stages.run_figures(results, scope, out)
     report = stages.run_report(results, scope, out).read_text()
     focus = report.split("### FOCUS against each other agent")[1].split("### Agents")[0]
-    # contact: 0.4 - 0.1 against 0.1414 + 0; pos_disp doubles both; ang_disp is 0 for all.
+    # contact: FOCUS's resampled means 0.3, 0.4, 0.5 less Dreamer's 0.1; every FOCUS run above
+    # every Dreamer run; pos_disp doubles both; ang_disp is 0 for all (P one half).
     assert (
-        "| Red cube | Dreamer | +0.300 > 0.141 **above** (paper +0.04) | "
-        "+0.600 > 0.283 **above** (paper +0.15) | +0.000, within ±0.000 (paper +1.86) |"
+        "| Red cube | Dreamer | +0.300 [+0.200, +0.400] **above** (P 1.000 [1.000, 1.000]; "
+        "paper +0.04) | +0.600 [+0.400, +0.800] **above** (P 1.000 [1.000, 1.000]; paper +0.15) "
+        "| +0.000 [+0.000, +0.000]: the interval includes no difference (P 0.500 [0.500, 0.500]; "
+        "paper +1.86) |"
     ) in focus
-    # 0.4 - 0.8 against 0.1414 + 0.0707.
+    # 0.3 - 0.85 to 0.5 - 0.75.
     assert (
-        "|  | P2E | -0.400 < -0.212 **below** (paper +0.04) | "
-        "-0.800 < -0.424 **below** (paper +0.15) |"
+        "|  | P2E | -0.400 [-0.550, -0.250] **below** (P 0.000 [0.000, 0.000]; paper +0.04) | "
+        "-0.800 [-1.100, -0.500] **below** (P 0.000 [0.000, 0.000]; paper +0.15) |"
     ) in focus
     assert "Random" not in focus
     order = report.split("### Agents in the paper's order?")[1]
     assert (
         "| Red cube | contact | P2E > FOCUS > Dreamer | FOCUS > Dreamer = P2E | "
-        "1 of 2 as in the paper (1 beyond the spread), 1 reversed (1 beyond the spread) |"
+        "1 of 2 as in the paper (1 whose interval excludes 0), 1 reversed (1 whose interval "
+        "excludes 0) |"
     ) in order
     assert (
         "|  | ang_disp | FOCUS = Dreamer = P2E | FOCUS > P2E > Dreamer | "
-        "0 of 3 as in the paper (0 beyond the spread), 0 reversed (0 beyond the spread) |"
+        "0 of 3 as in the paper (0 whose interval excludes 0), 0 reversed (0 whose interval "
+        "excludes 0) |"
     ) in order
 
 

@@ -10,6 +10,16 @@ CAPTIONS = {
         "axis fitted to the last nine tenths of the frames; look for FOCUS (red) above the "
         "others and above our random control (dashed purple)."
     ),
+    "intervals": (
+        "Interval estimates per metric: each agent's and the random control's mean (dot) and "
+        "interquartile mean (square) over runs, with their stratified bootstrap confidence "
+        "intervals (bars; none with one seed); look for FOCUS (red) right of the others."
+    ),
+    "performance_profiles": (
+        "Performance profiles: the fraction of runs, every env that defines the metric pooled, "
+        "whose score exceeds each threshold, with its stratified bootstrap confidence band; a "
+        "curve above another scores higher across the runs."
+    ),
     "adaptation": (
         "Adaptation to the sparse tasks: evaluation return against frames, mean ± standard "
         "error over seeds; the paper's FOCUS rises first and highest."
@@ -48,6 +58,11 @@ CAPTIONS = {
         "Table 2: exploration metrics per episode, averaged over the exploration stage, ours "
         "(mean ± std over seeds) with the paper's number in parentheses; each env's last row "
         "is our random control, which the paper does not have."
+    ),
+    "table2_intervals": (
+        "Table 2 as interval estimates: each agent's and the random control's mean and "
+        "interquartile mean over runs, each with its stratified bootstrap confidence interval "
+        "in brackets (runs resampled, not episodes)."
     ),
     "report": (
         "The reproduction report: Tables 1 and 2 beside the paper's numbers, each agent "

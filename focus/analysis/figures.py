@@ -1,6 +1,6 @@
 """The paper's figures as PNG and PDF: curves are mean ± standard error over seeds against
 frames, one panel per task, with one colour per agent throughout (the random control: purple,
-dashed)."""
+dashed); beside them the interval estimates (an interval plot per env, performance profiles)."""
 
 from __future__ import annotations
 
@@ -78,15 +78,20 @@ def curve_panels(
         ax.set_xlabel("frames")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
+    _legend(fig, axes)
+    fig.suptitle(suptitle, fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return _save(fig, stem)
+
+
+def _legend(fig: plt.Figure, axes: np.ndarray) -> None:
+    """One legend below the panels, an entry per label any panel draws."""
     handles = {}
     for ax in axes.flat:
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(label, handle)
     if handles:
         fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=len(handles))
-    fig.suptitle(suptitle, fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return _save(fig, stem)
 
 
 def _fit_y(ax: plt.Axes, data: pd.DataFrame) -> None:
@@ -113,3 +118,68 @@ def copy_png(source_png: Path, stem: Path) -> list[Path]:
     fig.savefig(pdf, dpi=150, metadata=PDF_METADATA)
     plt.close(fig)
     return [png, pdf]
+
+
+def interval_panels(estimates: pd.DataFrame, suptitle: str, stem: Path) -> list[Path]:
+    """One env's interval plot: a panel per metric, a row per agent and the control, its mean
+    (dot) and IQM (square) over runs with their intervals (bars; none with one seed)."""
+    metrics = list(dict.fromkeys(estimates["metric"]))
+    agents = [a for a in ROWS if a in set(estimates["agent"])]
+    cols = min(len(metrics), 4)
+    rows = (len(metrics) + cols - 1) // cols
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.4 * cols, 0.45 * len(agents) * rows + 1.2), squeeze=False
+    )
+    for ax in axes.flat[len(metrics) :]:
+        ax.set_visible(False)
+    for ax, metric in zip(axes.flat, metrics, strict=False):
+        for y, agent in enumerate(agents):
+            row = estimates[(estimates["metric"] == metric) & (estimates["agent"] == agent)]
+            if row.empty:
+                continue
+            row = row.iloc[0]
+            colour = AGENT_COLOURS[agent]
+            for name, marker, offset in (("mean", "o", -0.15), ("iqm", "s", 0.15)):
+                low, high = row[f"{name}_low"], row[f"{name}_high"]
+                if np.isfinite(low):
+                    ax.plot([low, high], [y + offset] * 2, "-", color=colour, lw=2)
+                face = colour if name == "mean" else "white"
+                ax.plot(row[name], y + offset, marker, color=colour, mfc=face, ms=5)
+        ax.set_yticks(range(len(agents)), [AGENT_LABELS[a] for a in agents], fontsize=7)
+        ax.set_ylim(len(agents) - 0.5, -0.5)
+        ax.set_title(metric, fontsize=9)
+        ax.grid(alpha=0.3, axis="x")
+    fig.suptitle(suptitle, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, stem)
+
+
+def profile_panels(profiles: pd.DataFrame, suptitle: str, stem: Path) -> list[Path]:
+    """Performance profiles: a panel per metric, the fraction of runs above each threshold,
+    a line per agent and the control with its interval as a band (none with one seed)."""
+    metrics = list(dict.fromkeys(profiles["metric"]))
+    cols = min(len(metrics), 4)
+    rows = (len(metrics) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 2.7 * rows), squeeze=False)
+    for ax in axes.flat[len(metrics) :]:
+        ax.set_visible(False)
+    for ax, metric in zip(axes.flat, metrics, strict=False):
+        data = profiles[profiles["metric"] == metric]
+        for agent in ROWS:
+            line = data[data["agent"] == agent]
+            if line.empty:
+                continue
+            colour = AGENT_COLOURS[agent]
+            style = "--" if agent == CONTROL else "-"
+            ax.plot(line.tau, line.fraction, style, color=colour, label=AGENT_LABELS[agent])
+            if np.isfinite(line["low"]).all():
+                ax.fill_between(line.tau, line["low"], line["high"], color=colour, alpha=0.15)
+        ax.set_title(metric, fontsize=9)
+        ax.set_xlabel("threshold")
+        ax.set_ylabel("fraction of runs above")
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    _legend(fig, axes)
+    fig.suptitle(suptitle, fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return _save(fig, stem)

@@ -30,6 +30,8 @@ class Inputs:
     runs: pd.DataFrame  # data/runs.csv
     table1: pd.DataFrame  # tidy Table 1
     table2: pd.DataFrame  # tidy Table 2
+    intervals: pd.DataFrame  # data/intervals.csv: each explorer's mean and IQM, intervals
+    comparisons: pd.DataFrame  # data/comparisons.csv: each pair's difference, intervals
     recon: pd.DataFrame  # data/recon_errors.csv
     probe: list[str]  # the probe's Markdown lines
     offline: list[str]  # the offline world models' Markdown lines
@@ -72,6 +74,31 @@ def _recon_table(recon: pd.DataFrame) -> list[str]:
     return [*lines, ""]
 
 
+def _intervals(scope: Scope, estimates: pd.DataFrame) -> list[str]:
+    """Table 2's interval table and how its intervals were made."""
+    stats = scope.statistics
+    if len(scope.seeds) < 2:
+        how = "One seed: no interval can be given, so each cell holds the run's value alone."
+    else:
+        how = (
+            f"Each in brackets with its {stats.confidence:.0%} confidence interval: the "
+            "percentile interval of a stratified bootstrap over runs (rliable; Agarwal et al., "
+            "NeurIPS 2021), "
+            f"{stats.resamples} resamples drawn from seed {stats.seed} (`statistics` in the "
+            "pipeline config). A run's score is its mean over the stage's episodes, so the "
+            "bootstrap resamples runs (seeds), not episodes within a run."
+        )
+    return [
+        "",
+        "### Table 2 as interval estimates",
+        "",
+        "Each agent's (and the control's) mean and interquartile mean (IQM: the mean of the "
+        f"middle half of the runs) over runs. {how}",
+        "",
+        tables.markdown(tables.intervals_layout(estimates, scope)).rstrip(),
+    ]
+
+
 def _definitions(runs: pd.DataFrame) -> str:
     """Which definitions the section's exploration metrics take (from its runs)."""
     if runs.empty or "metrics" not in runs or runs["metrics"].isna().all():
@@ -112,7 +139,8 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
         "",
         tables.markdown(tables.table2_layout(inputs.table2, scope)).rstrip(),
     ]
-    lines += contrasts.verdicts(scope, inputs.table2)
+    lines += _intervals(scope, inputs.intervals)
+    lines += contrasts.verdicts(scope, inputs.table2, inputs.comparisons)
     lines += ["", f"### Figures ({name})", ""]
     for stem, stage in FIGURE_STAGES.items():
         figure = stem.replace("_", " ")
@@ -122,6 +150,10 @@ def _section(scope: Scope, inputs: Inputs, out_dir: Path) -> list[str]:
             lines += [f"No finished `{stage}` runs, so no {figure} figure.", ""]
         else:
             lines += _figure(figures, stem, CAPTIONS[stem], out_dir)
+    for env in tables.envs_run(scope):
+        caption = f"{env}: {CAPTIONS['intervals']}"
+        lines += _figure(figures, f"intervals_{env}", caption, out_dir)
+    lines += _figure(figures, "performance_profiles", CAPTIONS["performance_profiles"], out_dir)
     lines += [
         f"### World-model probe ({name}): do FOCUS's masks follow moving objects?",
         "",

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from focus.analysis import aggregate, figures, probe, report, tables
+from focus.analysis import aggregate, figures, intervals, probe, published, report, tables
 from focus.analysis.captions import CAPTIONS
 from focus.analysis.scope import Scope
 from focus.protocols import load_protocol
@@ -20,6 +20,10 @@ PROBE_STEM = Path("tables") / "probe"
 OFFLINE_STEM = Path("tables") / "offline"
 TABLE1_TIDY = Path("data") / "table1_sparse_found.csv"
 TABLE2_TIDY = Path("data") / "table2_exploration.csv"
+INTERVALS_STEM = Path("tables") / "table2_intervals"
+INTERVALS_TIDY = Path("data") / "intervals.csv"
+COMPARISONS = Path("data") / "comparisons.csv"
+PROFILES = Path("data") / "profiles.csv"
 EXPLORATION_CURVE_METRICS = ("contact", "pos_disp", "ang_disp")
 DENSE_TASK_NAMES = {"rs_lift": "Lift Cube", "rs_stack": "Stack Cube", "ms_faucet": "Turn Faucet"}
 
@@ -103,6 +107,31 @@ def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
         f"{CAPTIONS['table2']} Budget {scope.budget}, protocol {protocol}.",
         notes,
     )
+    _intervals(metrics, scope, out, protocol, notes)
+
+
+def _intervals(
+    metrics: pd.DataFrame, scope: Scope, out: Path, protocol: str, notes: list[str]
+) -> None:
+    """The interval estimates of the runs' Table 2 metrics (focus.analysis.intervals): each
+    explorer's mean and IQM (data/intervals.csv and Table 2's interval table), every pair's
+    difference and FOCUS's probabilities of improvement (data/comparisons.csv), the
+    performance profiles (data/profiles.csv)."""
+    envs = tables.envs_run(scope)
+    explorers = [a for a in published.ROWS if a in scope.explorers]
+    stats = scope.statistics
+    estimates = intervals.estimates(metrics, envs, explorers, stats)
+    tables.write_table(
+        estimates,
+        tables.intervals_layout(estimates, scope),
+        out / INTERVALS_STEM,
+        out / INTERVALS_TIDY,
+        f"{CAPTIONS['table2_intervals']} Budget {scope.budget}, protocol {protocol}; "
+        f"{stats.resamples} resamples, seed {stats.seed}.",
+        notes,
+    )
+    intervals.comparisons(metrics, envs, explorers, stats).to_csv(out / COMPARISONS, index=False)
+    intervals.profiles(metrics, envs, explorers, stats).to_csv(out / PROFILES, index=False)
 
 
 def _read(path: Path) -> pd.DataFrame:
@@ -161,6 +190,21 @@ def _figures(results: Path, scope: Scope, out: Path, protocol: str) -> list[Path
         folder / "exploration_over_time",
         fit_after=0.1,
     )
+    estimates = _read(out / INTERVALS_TIDY)
+    for env in tables.envs_run(scope):
+        if not estimates.empty and (estimates["env"] == env).any():
+            made += figures.interval_panels(
+                estimates[estimates["env"] == env],
+                f"Interval estimates: {env} ({scope.budget}, {protocol})",
+                folder / f"intervals_{env}",
+            )
+    profiles = _read(out / PROFILES)
+    if not profiles.empty:
+        made += figures.profile_panels(
+            profiles,
+            f"Performance profiles over the envs ({scope.budget}, {protocol})",
+            folder / "performance_profiles",
+        )
     for env in scope.recon_envs:
         source = Path(results) / "recon" / env / "recon.png"
         if source.exists():
@@ -186,6 +230,8 @@ def _report_inputs(scope: Scope, out: Path, protocol: str) -> report.Inputs:
         runs=_read(own / "data" / "runs.csv"),
         table1=pd.read_csv(own / TABLE1_TIDY),
         table2=pd.read_csv(own / TABLE2_TIDY),
+        intervals=pd.read_csv(own / INTERVALS_TIDY),
+        comparisons=pd.read_csv(own / COMPARISONS),
         recon=_read(own / "data" / "recon_errors.csv"),
         probe=probe.markdown(
             _read(own / PROBE_STEM.with_suffix(".csv")),

@@ -1,7 +1,9 @@
 """Tables 1 and 2: the tidy form (every cell of the paper's table, the paper's number beside
 ours, and why a cell is empty) for tools, and the paper's layout (agents x tasks; a block per
 env, agents x metrics) of what ran, cells `ours ± sd (paper)`, in Markdown and LaTeX. The
-random control is one more row, with no paper number (—)."""
+random control is one more row, with no paper number (—). Beside Table 2, its interval table:
+the same blocks, each agent's mean and IQM over runs with their intervals
+(focus.analysis.intervals)."""
 
 from __future__ import annotations
 
@@ -35,6 +37,24 @@ _LATEX = {
 
 def _cell(mean: float, std: float) -> str:
     return f"{mean:.2f} ± {std:.2f}"
+
+
+def decimals(scale: float) -> int:
+    """Three decimals, more where `scale` is below 0.01, so that it shows two digits (at most
+    six)."""
+    if not 0 < scale < 0.01:
+        return 3
+    return min(6, 1 - math.floor(math.log10(scale)))
+
+
+def interval(value: float, low: float, high: float, signed: bool = False) -> str:
+    """`value [low, high]` to the decimals that show the interval's width (or the value's,
+    where the interval has none); `value` alone where there is no interval (NaN ends)."""
+    sign = "+" if signed else ""
+    if math.isnan(low):
+        return f"{value:{sign}.{decimals(abs(value))}f}"
+    places = decimals(high - low or abs(value))
+    return f"{value:{sign}.{places}f} [{low:{sign}.{places}f}, {high:{sign}.{places}f}]"
 
 
 def _lookup(stats: pd.DataFrame, **keys) -> pd.Series | None:
@@ -154,6 +174,35 @@ def table2_layout(tidy: pd.DataFrame, scope: Scope) -> pd.DataFrame:
         names=["env", "agent"],
     )
     return wide
+
+
+def intervals_layout(estimates: pd.DataFrame, scope: Scope) -> pd.DataFrame:
+    """Table 2's blocks with two rows per agent (and the control), its mean and its IQM over
+    runs, each `value [low, high]` (`value` alone with one seed); `-` where the env does not
+    define the metric, n/a where the agent has no finished run."""
+    cells = estimates.set_index(["env", "agent", "metric"])
+    index, rows = [], []
+    for env in envs_run(scope):
+        for k, agent in enumerate(_rows(scope)):
+            for name, label in (("mean", "mean"), ("iqm", "IQM")):
+                row = []
+                for metric in published.TABLE2_METRICS:
+                    if not published.applicable(env, metric):
+                        row.append(NOT_APPLICABLE)
+                    elif (env, agent, metric) not in cells.index:
+                        row.append("n/a")
+                    else:
+                        hit = cells.loc[(env, agent, metric)]
+                        row.append(interval(hit[name], hit[f"{name}_low"], hit[f"{name}_high"]))
+                first = k == 0 and name == "mean"
+                agent_label = published.AGENT_LABELS[agent] if name == "mean" else ""
+                index.append((env_label(env, first), agent_label, label))
+                rows.append(row)
+    return pd.DataFrame(
+        rows,
+        index=pd.MultiIndex.from_tuples(index, names=["env", "agent", "over runs"]),
+        columns=list(published.TABLE2_METRICS),
+    )
 
 
 def not_run(scope: Scope) -> list[str]:

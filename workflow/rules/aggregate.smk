@@ -23,6 +23,9 @@ rule aggregate:
             "offline_metrics.csv",
             "table1_sparse_found.csv",
             "table2_exploration.csv",
+            "intervals.csv",
+            "comparisons.csv",
+            "profiles.csv",
         ),
         probe=protocol_files("tables/probe", ".csv", ".md"),
         offline=protocol_files("tables/offline", ".csv", ".md"),
@@ -34,6 +37,11 @@ rule aggregate:
         table2=report(
             protocol_files("tables/table2_exploration", ".md", ".tex"),
             caption="../report/table2.rst",
+            category="Tables",
+        ),
+        intervals=report(
+            protocol_files("tables/table2_intervals", ".md", ".tex"),
+            caption="../report/table2_intervals.rst",
             category="Tables",
         ),
     params:

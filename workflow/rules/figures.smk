@@ -24,6 +24,16 @@ rule figures:
             caption="../report/exploration_over_time.rst",
             category="Figures",
         ),
+        intervals=report(
+            figure_files([f"intervals_{env}" for env in config["envs"]]),
+            caption="../report/intervals.rst",
+            category="Figures",
+        ),
+        profiles=report(
+            figure_files(["performance_profiles"]),
+            caption="../report/performance_profiles.rst",
+            category="Figures",
+        ),
         adaptation=report(
             figure_files(["adaptation"] if adapt_targets() else []),
             caption="../report/adaptation.rst",
