@@ -3,7 +3,7 @@ PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= $(MUJOCO_GL)
 
-.PHONY: setup test lint reproduce bench
+.PHONY: setup test lint reproduce bench reference-setup
 
 setup:
 	VENV=$(abspath $(VENV)) scripts/install.sh all
@@ -25,3 +25,10 @@ reproduce: setup
 
 bench: setup
 	$(PY) benchmarks/bench_envs.py
+
+# The reference harness's environment (benchmarks/reference/README.md): the project as in
+# `make setup`, plus what the authors' modules import, pinned in requirements/reference.txt.
+REFERENCE_VENV ?= .venv-reference
+reference-setup:
+	VENV=$(abspath $(REFERENCE_VENV)) scripts/install.sh python
+	$(REFERENCE_VENV)/bin/python -m pip install -q -c requirements/lock.txt -r requirements/reference.txt

@@ -29,7 +29,14 @@ from focus.offline.dataset import camera_of, import_dataset, segmented_recording
 from focus.probe.config import PROBE_MODELS
 from focus.probe.dataset import load_split
 from focus.probe.figures import showcase, write_curves, write_grid
-from focus.probe.train import ProbeData, Schedule, Trained, frame_splits, train_world_models
+from focus.probe.train import (
+    ProbeData,
+    Schedule,
+    Trained,
+    build_models,
+    frame_splits,
+    train_world_models,
+)
 from focus.protocols import Protocol, load_protocol
 
 MODEL_SIZE = 64  # the decoders' output size (focus.nets.layers.ConvDecoder)
@@ -92,7 +99,8 @@ def run_offline(
             offline.context,
             offline.checkpoint_every,
         )
-        trained = train_world_models(data, out, schedule, seed, agent_overrides, protocol)
+        agents = build_models(data, offline.preset, seed, agent_overrides, protocol)
+        trained = train_world_models(data, out, schedule, seed, agents)
         write_curves(out / "metrics.csv", data.names, out / "curves.png")
         _draw(data, trained, manifest, out / "recon.png")
         summary = {

@@ -246,13 +246,15 @@ class Trained:
     resumed_at: int  # the update this session's training started after (0: from scratch)
 
 
-def _build_models(
+def build_models(
     data: ProbeData,
     preset: str,
     seed: int,
-    overrides: dict[str, dict[str, Any]] | None,
-    protocol: Protocol | None,
+    overrides: dict[str, dict[str, Any]] | None = None,
+    protocol: Protocol | None = None,
 ) -> dict[str, Agent]:
+    """FOCUS's and Dreamer's agents at size `preset`, each initialised from `seed`;
+    `overrides` are each model's (by name), over the protocol's."""
     obs_space, act_space = spaces(data.heldout, len(data.names))
     agents = {}
     for model in MODELS:
@@ -266,19 +268,13 @@ def _build_models(
 
 
 def train_world_models(
-    data: ProbeData,
-    out: Path,
-    schedule: Schedule,
-    seed: int,
-    agent_overrides: dict[str, dict[str, Any]] | None = None,
-    protocol: Protocol | None = None,
+    data: ProbeData, out: Path, schedule: Schedule, seed: int, agents: dict[str, Agent]
 ) -> Trained:
-    """Trains FOCUS's and Dreamer's world models on identical batches of `data.train_dir`
-    for `schedule.updates`, scoring both on the held-out split every `eval_every` (rows of
-    metrics.csv; the baselines once, first) and logging train_<model>.csv.
-    `agent_overrides` are each model's (by name), over the protocol's. With
-    `checkpoint_every`, resumes from `out/checkpoints` and continues exactly where it was."""
-    agents = _build_models(data, schedule.preset, seed, agent_overrides, protocol)
+    """Trains the world models of `agents` (FOCUS's and Dreamer's, `build_models`, or any
+    with their interface) on identical batches of `data.train_dir` for `schedule.updates`,
+    scoring them on the held-out split every `eval_every` (rows of metrics.csv; the
+    baselines once, first) and logging train_<model>.csv. With `checkpoint_every`, resumes
+    from `out/checkpoints` and continues exactly where it was."""
     batch_size, batch_length = agents["focus"].cfg.batch_size, agents["focus"].cfg.batch_length
     if data.train["rgb"].shape[1] < batch_length:
         raise FocusError(
@@ -288,7 +284,7 @@ def train_world_models(
     out.mkdir(parents=True, exist_ok=True)
     folder = out / "checkpoints" if schedule.checkpoint_every else None
     state = checkpoint.load_latest(folder) if folder else None
-    paths = {"metrics": out / "metrics.csv", **{m: out / f"train_{m}.csv" for m in MODELS}}
+    paths = {"metrics": out / "metrics.csv", **{m: out / f"train_{m}.csv" for m in agents}}
     if state is None:
         for path in paths.values():
             path.unlink(missing_ok=True)  # a run that starts starts over
@@ -303,7 +299,7 @@ def train_world_models(
     truth = data.heldout["segmentation"]
     target = model_images(agents["dreamer"], data.heldout)
     if state is None:
-        start, seconds = 0, dict.fromkeys(MODELS, 0.0)
+        start, seconds = 0, dict.fromkeys(agents, 0.0)
         baselines = score_mask_baselines(data.train["segmentation"], truth, data.splits, data.names)
         train_images = model_images(agents["dreamer"], data.train)
         baselines += score_mean_image(train_images, target, truth, data.splits, data.names)
@@ -365,6 +361,30 @@ def train_world_models(
     )
 
 
+def load_probe_data(env_name: str, data_dir: Path, probe: ProbeConfig) -> ProbeData:
+    """The probe dataset of `env_name` in `data_dir` (`focus probe-data`), with the held-out
+    frames each score counts."""
+    manifest_path = data_dir / "dataset.json"
+    if not manifest_path.exists():
+        raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
+    manifest = json.loads(manifest_path.read_text())
+    if manifest["env"] != env_name:
+        raise FocusError(f"{data_dir} was recorded on {manifest['env']}, not {env_name}")
+    names = list(manifest["objects"])
+    keys = motion_keys(len(names))
+    heldout = load_split(data_dir / "heldout", keys)
+    moved = pose_moved(heldout, len(names), probe.moved_distance, probe.moved_angle)
+    return ProbeData(
+        label=env_name,
+        names=names,
+        train_dir=data_dir / "train",
+        extra_keys=keys,
+        train=load_split(data_dir / "train", keys),
+        heldout=heldout,
+        splits=frame_splits(moved, probe.context),
+    )
+
+
 def run_probe(
     env_name: str,
     data_dir: Path,
@@ -381,30 +401,14 @@ def run_probe(
     over."""
     protocol = protocol or load_protocol()
     code = provenance.code()  # at the start: the commit may move during a long run
-    manifest_path = data_dir / "dataset.json"
-    if not manifest_path.exists():
-        raise FocusError(f"{data_dir} holds no probe dataset (run `focus probe-data` first)")
-    manifest = json.loads(manifest_path.read_text())
-    if manifest["env"] != env_name:
-        raise FocusError(f"{data_dir} was recorded on {manifest['env']}, not {env_name}")
-    names = list(manifest["objects"])
-    keys = motion_keys(len(names))
-    heldout = load_split(data_dir / "heldout", keys)
-    moved = pose_moved(heldout, len(names), probe.moved_distance, probe.moved_angle)
-    data = ProbeData(
-        label=env_name,
-        names=names,
-        train_dir=data_dir / "train",
-        extra_keys=keys,
-        train=load_split(data_dir / "train", keys),
-        heldout=heldout,
-        splits=frame_splits(moved, probe.context),
-    )
+    data = load_probe_data(env_name, data_dir, probe)
+    names, heldout = data.names, data.heldout
     (out / "probe.json").unlink(missing_ok=True)
     schedule = Schedule(
         probe.preset, probe.updates, probe.eval_every, log_every, probe.context, None
     )
-    trained = train_world_models(data, out, schedule, seed, agent_overrides, protocol)
+    agents = build_models(data, probe.preset, seed, agent_overrides, protocol)
+    trained = train_world_models(data, out, schedule, seed, agents)
 
     from focus.probe.figures import showcase, write_curves, write_grid
 

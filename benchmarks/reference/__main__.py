@@ -1,0 +1,162 @@
+"""The reference harness's commands (run with the reference environment's Python):
+
+  python -m benchmarks.reference parity --authors CHECKOUT --data PROBE_DATA --out DIR
+  python -m benchmarks.reference train --authors CHECKOUT --env ENV --data PROBE_DATA --out DIR
+  python -m benchmarks.reference merge --ours METRICS.csv --authors-runs DIR... --out FILE
+
+`parity` writes parity.csv (one row per model and term) for FOCUS and Dreamer under `code`
+at `small`; `train` runs our probe's recipe on their models (metrics.csv, train_<model>.csv
+in our formats, resumable); `merge` puts their runs' scores beside ours with a `source`
+column. benchmarks/reference/README.md has the whole procedure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from benchmarks.reference import authors, parity
+from benchmarks.reference.adapter import TheirAgent
+from focus.agents import load_agent_config
+from focus.config import to_dict
+from focus.errors import FocusError
+from focus.probe.config import PROBE_MODELS, ProbeConfig
+from focus.probe.train import Schedule, load_probe_data, spaces, train_world_models
+from focus.protocols import load_protocol
+from focus.runner.config import load_run_config
+
+PROTOCOL, PRESET = "code", "small"
+PARITY_FIELDS = ("model", "term", "ours", "theirs", "rel_diff", "tolerance")
+
+
+def _probe_config(updates: int, eval_every: int) -> ProbeConfig:
+    """The probe evidence's recipe (scripts/probe_evidence.sh): the `quick` budget's probe
+    under `code`, 42 training episodes."""
+    overrides = {"probe": {"train_episodes": 42, "updates": updates, "eval_every": eval_every}}
+    return load_run_config("quick", overrides, load_protocol(PROTOCOL)).probe
+
+
+def cmd_parity(args: argparse.Namespace) -> None:
+    checkout = authors.open_checkout(args.authors)
+    data = load_probe_data(args.env, args.data, _probe_config(1, 1))
+    rows, report = parity.run(checkout, data, args.seed, args.batch_size)
+    for row in rows:
+        mark = "ok  " if row.agrees else "DIFF"
+        print(
+            f"{mark} {row.model:8s} {row.term:36s} ours {row.ours:14.6f} theirs "
+            f"{row.theirs:14.6f} rel {row.rel_diff:.2e} tol {row.tolerance:.2e}"
+        )
+    for name, found in report.items():
+        for line in found["unmapped"] + found["yaml_disagreements"]:
+            print(f"DIFF {name}: {line}")
+        if not found["draws_agree"]:
+            print(f"DIFF {name}: the two sides' posterior samples differ")
+    args.out.mkdir(parents=True, exist_ok=True)
+    parity.write_csv(rows, args.out / "parity.csv")
+    (args.out / "parity.json").write_text(json.dumps(report, indent=2))
+
+
+def cmd_train(args: argparse.Namespace) -> None:
+    """Their FOCUS and Dreamer through our probe's loop: the same batches (one sampler, our
+    seed), evaluations, scores and checkpoints as `focus probe`."""
+    device = torch.device("cpu")
+    checkout = authors.open_checkout(args.authors)
+    probe = _probe_config(args.updates, args.eval_every)
+    data = load_probe_data(args.env, args.data, probe)
+    agents, yamls = {}, {}
+    obs, act = spaces(data.heldout, len(data.names))
+    for model in PROBE_MODELS:
+        cfg = load_agent_config(model, PRESET, {"device": str(device)}, load_protocol(PROTOCOL))
+        torch.manual_seed(args.seed)
+        wm, yaml = authors.build_world_model(
+            checkout,
+            model,
+            cfg,
+            obs["rgb"].shape[0],
+            obs["proprio"].shape[0],
+            len(data.names),
+            act.shape[0],
+            device,
+        )
+        agents[model] = TheirAgent(wm, checkout, cfg, len(data.names), device)
+        yamls[model] = yaml
+    schedule = Schedule(
+        PRESET, args.updates, args.eval_every, args.log_every, probe.context, args.eval_every
+    )
+    began = time.time()
+    trained = train_world_models(data, args.out, schedule, args.seed, agents)
+    from omegaconf import OmegaConf
+
+    summary = {
+        "env": args.env,
+        "source": "authors",
+        "authors_commit": authors.commit_of(checkout.root) or authors.COMMIT,
+        "seed": args.seed,
+        "updates": args.updates,
+        "seconds_per_update": trained.seconds_per_update,
+        "resumed_at": trained.resumed_at,
+        "wall_seconds": time.time() - began,
+        "their_configs": {m: OmegaConf.to_container(y) for m, y in yamls.items()},
+        "our_configs": {m: to_dict(a.cfg) for m, a in agents.items()},
+    }
+    (args.out / "probe.json").write_text(json.dumps(summary, indent=2, default=str))
+
+
+def cmd_merge(args: argparse.Namespace) -> None:
+    """docs/evidence/metrics.csv's columns plus `source`: our run's rows, then theirs."""
+    rows = []
+    for source, path in [("ours", args.ours)] + [
+        ("authors", p / "metrics.csv") for p in args.authors_runs
+    ]:
+        with open(path, newline="") as f:
+            reader = csv.DictReader(f)
+            fields = reader.fieldnames
+            rows += [{**r, "source": source} for r in reader]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "w", newline="") as f:
+        writer = csv.DictWriter(f, [*fields, "source"])
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.reference")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("parity")
+    p.add_argument("--authors", type=Path, required=True)
+    p.add_argument("--env", default="rs_stack")
+    p.add_argument("--data", type=Path, required=True)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--batch-size", type=int, default=None)
+    p.set_defaults(run=cmd_parity)
+    t = sub.add_parser("train")
+    t.add_argument("--authors", type=Path, required=True)
+    t.add_argument("--env", required=True)
+    t.add_argument("--data", type=Path, required=True)
+    t.add_argument("--out", type=Path, required=True)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--updates", type=int, default=5000)
+    t.add_argument("--eval-every", type=int, default=500)
+    t.add_argument("--log-every", type=int, default=50)
+    t.set_defaults(run=cmd_train)
+    m = sub.add_parser("merge")
+    m.add_argument("--ours", type=Path, required=True)
+    m.add_argument("--authors-runs", type=Path, nargs="+", required=True)
+    m.add_argument("--out", type=Path, required=True)
+    m.set_defaults(run=cmd_merge)
+    args = parser.parse_args(argv)
+    try:
+        args.run(args)
+    except FocusError as error:
+        sys.exit(f"error: {error}")
+
+
+if __name__ == "__main__":
+    main()
