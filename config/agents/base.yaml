@@ -8,6 +8,7 @@ batch_size: 32
 batch_length: 32
 depth: true                   # RGB-D in and out (tex L411, L415)
 symlog_vectors: false
+proprio_head_symlog_input: false   # the proprio head reads the features as they are
 # Each object's 3-D position (the env's `object_pos`): not in the paper's text.
 object_pos: {encoder: false, decoder: false, object_heads: false}
 encoder:
@@ -15,7 +16,7 @@ encoder:
   cnn_kernels: [4, 4, 4, 4]
   mlp: {layers: 4, units: 400}
   depth_range: [0.0, 3.0]
-rssm: {deter: 200, hidden: 200, stoch: 32, classes: 32}
+rssm: {deter: 200, hidden: 200, stoch: 32, classes: 32, gru_bias: false}
 decoder:
   cnn_depth: 48
   cnn_kernels: [5, 5, 6, 6]
@@ -25,6 +26,7 @@ objects:
   latent: 512
   decoder_depth: 72
   decoder_linear: true
+  position_loss_objects: mean  # object_pos.object_heads: the objects' losses averaged
 heads: {layers: 4, units: 400}
 reward_grad: true
 loss:

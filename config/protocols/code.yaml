@@ -18,6 +18,10 @@ agents:
     model_opt: {decay_per_step: true}  # F1: w <- (1 - 1e-6) w every step
 
     symlog_vectors: true               # A3
+    # P1 (benchmarks/reference parity): their GRU's linear layer has a bias; P2: their MLP
+    # decoder (our proprio head) symlogs its input features (Decoder(symlog_inputs=...))
+    rssm: {gru_bias: true}
+    proprio_head_symlog_input: true
     object_pos: {encoder: true}        # A1: positions beside the proprio, every agent
     # B3: the vectors' squared error summed without the 0.5 (ours: 0.5 x, so scale 2)
     loss: {proprio: 2.0, object_pos: 2.0}
@@ -39,7 +43,8 @@ agents:
     object_pos: {decoder: true}        # B1
   focus:
     object_pos: {object_heads: true}   # B2: each object latent -> its position
-    objects: {extractor_act: relu, decoder_linear: false}  # C1, C2
+    # C1, C2; P3 (benchmarks/reference parity): the position loss summed over the objects
+    objects: {extractor_act: relu, decoder_linear: false, position_loss_objects: sum}
 sizes:                                 # C1, C2 at each size: latent = 32 x decoder depth
   paper:
     objects: {extractor: {layers: 2, units: 512}, latent: 1536, decoder_depth: 48}

@@ -54,6 +54,7 @@ class RSSMConfig:
     hidden: PositiveInt
     stoch: PositiveInt
     classes: PositiveInt
+    gru_bias: bool  # a bias in the GRU's linear layer (before its LayerNorm)
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,8 @@ class ObjectModelConfig:
     # false: the latent, reshaped to (latent, 1, 1), is the transposed CNN's input, no linear
     # layer before it (then latent must be 32 * decoder_depth)
     decoder_linear: bool
+    # how the per-object position heads' loss combines the objects (object_pos.object_heads)
+    position_loss_objects: Literal["mean", "sum"]
 
 
 @dataclass(frozen=True)
@@ -151,6 +154,7 @@ class AgentConfig:
     batch_length: Annotated[int, Bounds(low=2)]
     depth: bool  # the depth channel in every encoder and decoder (false: RGB only)
     symlog_vectors: bool  # symlog of the MLP inputs and targets (proprio, positions)
+    proprio_head_symlog_input: bool  # the proprio head reads symlog(feature)
     object_pos: ObjectPosConfig
     encoder: EncoderConfig
     rssm: RSSMConfig

@@ -4,7 +4,8 @@ Object i in 0..N (N = the background, the "special object") gets the latent
 s^i = extractor([feature, one-hot(i)]); the decoder maps every latent, in one batched call,
 to a masked image reconstruction (RGB-D or RGB) and one mask logit per pixel. With
 `object_pos.object_heads` (the authors' code), each object's latent, the background's
-excluded, also predicts that object's 3-D position, its loss reaching the RSSM.
+excluded, also predicts that object's 3-D position, its loss reaching the RSSM (averaged
+over the objects, or summed as the authors' code does: `objects.position_loss_objects`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ class ObjectModel(Decoder):
             else None
         )
         self.symlog_positions = cfg.symlog_vectors
+        self.sum_objects = objects.position_loss_objects == "sum"
         self.scales = cfg.loss
         self.register_buffer("one_hot", torch.eye(slots), persistent=False)
 
@@ -82,7 +84,8 @@ class ObjectModel(Decoder):
         if self.position_head is not None:
             target = batch["object_pos"].float()
             target = symlog(target) if self.symlog_positions else target
-            error = unit_gaussian_nll(self.positions(latents), target, 1).mean()
+            error = unit_gaussian_nll(self.positions(latents), target, 1)  # (..., N)
+            error = error.sum(-1).mean() if self.sum_objects else error.mean()
             terms["object_pos_loss"] = (self.scales.object_pos, error)
         return terms
 

@@ -113,13 +113,16 @@ class WorldModel(nn.Module):
         self.encoder = Encoder(image_size, proprio_dim, objects, cfg)
         self.embed_dim = self.encoder.out_dim
         r = cfg.rssm
-        self.rssm = RSSM(self.embed_dim, action_dim, r.deter, r.hidden, r.stoch, r.classes)
+        self.rssm = RSSM(
+            self.embed_dim, action_dim, r.deter, r.hidden, r.stoch, r.classes, r.gru_bias
+        )
         feature = self.rssm.feature_dim
         heads = cfg.heads
         # Dreamer's MLP decoder: the proprio, and the positions where `object_pos.decoder`.
         self.vector_targets = cfg.object_pos.decoder
         vector_dim = proprio_dim + (3 * objects if self.vector_targets else 0)
         self.proprio_head = MLP(feature, vector_dim, heads.layers, heads.units)
+        self.proprio_head_symlog = cfg.proprio_head_symlog_input
         self.reward_head = MLP(feature, 1, heads.layers, heads.units).zero_output()
         self.decoder: Decoder = (
             ObjectModel(feature, objects + 1, image_channels(cfg), cfg)
@@ -171,11 +174,16 @@ class WorldModel(nn.Module):
         if isinstance(self.decoder, ObjectModel) and self.decoder.position_head is not None:
             predicted = self.decoder.positions(self.decoder.latents(feature))
         elif self.vector_targets:
-            flat = self.proprio_head(feature)[..., -3 * self.objects :]
+            flat = self.vector_prediction(feature)[..., -3 * self.objects :]
             predicted = flat.reshape(*flat.shape[:-1], self.objects, 3)
         else:
             return None
         return symexp(predicted) if self.cfg.symlog_vectors else predicted
+
+    def vector_prediction(self, feature: torch.Tensor) -> torch.Tensor:
+        """The proprio head's prediction (`vectors`' layout) from features (..., F), which it
+        reads symlog-ed with `proprio_head_symlog_input` (the authors' code)."""
+        return self.proprio_head(symlog(feature) if self.proprio_head_symlog else feature)
 
     def compile(self) -> None:
         """Compiles (torch.compile) the convolutional encoder and decoder, where an update
@@ -193,7 +201,7 @@ class WorldModel(nn.Module):
         feature = post.feature()
         kl = kl_loss(post, prior, cfg.kl_rep, cfg.kl_dyn, cfg.free_nats)
         targets = vectors(batch, self.vector_targets, self.cfg.symlog_vectors)
-        proprio = unit_gaussian_nll(self.proprio_head(feature), targets, 1).mean()
+        proprio = unit_gaussian_nll(self.vector_prediction(feature), targets, 1).mean()
         reward_in = feature if self.cfg.reward_grad else feature.detach()
         reward = unit_gaussian_nll(self.reward(reward_in), batch["reward"], 0).mean()
         metrics = {"kl": kl, "proprio_loss": proprio, "reward_loss": reward}

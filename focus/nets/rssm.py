@@ -11,11 +11,12 @@ from focus.nets.dists import OneHotST
 
 
 class LayerNormGRUCell(nn.Module):
-    """GRU cell with one fused linear layer and LayerNorm on its output (DreamerV2)."""
+    """GRU cell with one fused linear layer and LayerNorm on its output (DreamerV2); the
+    linear layer has a bias with `bias` (the authors' code)."""
 
-    def __init__(self, inp: int, size: int, update_bias: float = -1.0) -> None:
+    def __init__(self, inp: int, size: int, update_bias: float = -1.0, bias: bool = False) -> None:
         super().__init__()
-        self.linear = nn.Linear(inp + size, 3 * size, bias=False)
+        self.linear = nn.Linear(inp + size, 3 * size, bias=bias)
         self.norm = nn.LayerNorm(3 * size)
         self.update_bias = update_bias
 
@@ -56,13 +57,20 @@ class State:
 
 class RSSM(nn.Module):
     def __init__(
-        self, embed: int, action: int, deter: int, hidden: int, stoch: int, classes: int
+        self,
+        embed: int,
+        action: int,
+        deter: int,
+        hidden: int,
+        stoch: int,
+        classes: int,
+        gru_bias: bool = False,
     ) -> None:
         super().__init__()
         self.deter_size, self.stoch_size, self.classes = deter, stoch, classes
         self.feature_dim = deter + stoch * classes
         self.img_in = nn.Sequential(nn.Linear(stoch * classes + action, hidden), nn.ELU())
-        self.gru = LayerNormGRUCell(hidden, deter)
+        self.gru = LayerNormGRUCell(hidden, deter, bias=gru_bias)
         self.prior_head = nn.Sequential(
             nn.Linear(deter, hidden), nn.ELU(), nn.Linear(hidden, stoch * classes)
         )
