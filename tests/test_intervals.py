@@ -154,3 +154,10 @@ def test_statistics_config_is_checked(values, message):
     with pytest.raises(ConfigError) as error:
         build(intervals.Statistics, values, "statistics")
     assert message in str(error.value)
+
+
+def test_a_difference_left_by_floating_point_sums_is_none():
+    """0.1 + 0.2 is not 0.3 in floating point; runs that equal are equal, not 'below'."""
+    runs = _runs({"focus": (0.3, 0.3), "p2e": (0.1 + 0.2, 0.1 + 0.2)})
+    row = _row(intervals.comparisons(runs, ["rs_lift"], ["focus", "p2e"], STATS), metric="contact")
+    assert row["difference"] == row["difference_low"] == row["difference_high"] == 0.0

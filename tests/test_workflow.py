@@ -246,14 +246,29 @@ def test_ci_pipeline_end_to_end(tmp_path):
         label = re.escape(published.AGENT_LABELS[agent])
         assert re.search(rf"\| {label} \| \d+\.\d\d ± 0\.00 \([^)]+\) \|", section), agent
     assert "| Red cube | FOCUS | " in section.split("### Against the random control")[1]
+    # The interval estimates, of one seed: the values alone, and no verdict.
+    intervals = section.split("### Table 2 as interval estimates")[1].split("### Against")[0]
+    assert "One seed: no interval can be given" in intervals
+    assert re.search(r"\| Red cube \| FOCUS \| mean \| \d+\.\d+ \|", intervals)
+    assert section.count("no interval can be given with one seed, so no verdict") == 2
     images = re.findall(r"!\[[^]]*\]\(([^)]+)\)", section)
-    assert len(images) == 6 and all((reports / image).exists() for image in images)
+    assert len(images) == 8 and all((reports / image).exists() for image in images)
+    assert "text/figures/intervals_rs_lift.png" in images
     assert all(image.startswith("text/figures/") for image in images)
     # Snakemake's HTML report: every figure and table, captioned as REPORT.md captions them.
     html = tmp_path / "report.html"
     _snakemake("--report", str(html), *where)
     text = html.read_text()
-    for name in ("exploration_over_time", "adaptation", "dense_tasks", "probe_grid", "table2"):
+    for name in (
+        "exploration_over_time",
+        "adaptation",
+        "dense_tasks",
+        "probe_grid",
+        "table2",
+        "intervals",
+        "performance_profiles",
+        "table2_intervals",
+    ):
         assert CAPTIONS[name].split(" ±")[0] in text, name
     again = _snakemake(*where)
     assert "Nothing to be done" in again.stdout + again.stderr

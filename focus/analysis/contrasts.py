@@ -12,12 +12,11 @@ import math
 
 import pandas as pd
 
-from focus.analysis import published, tables
+from focus.analysis import intervals, published, tables
 from focus.analysis.scope import Scope
 
-FOCUS = "focus"
-# Means closer than this are equal: what is left of summing equal per-episode values.
-_EQUAL = 1e-9
+FOCUS = intervals.FOCUS
+_EQUAL = intervals.EQUAL  # means closer than this are equal
 
 
 def _known(row: pd.Series) -> bool:

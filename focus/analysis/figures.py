@@ -171,9 +171,13 @@ def profile_panels(profiles: pd.DataFrame, suptitle: str, stem: Path) -> list[Pa
                 continue
             colour = AGENT_COLOURS[agent]
             style = "--" if agent == CONTROL else "-"
-            ax.plot(line.tau, line.fraction, style, color=colour, label=AGENT_LABELS[agent])
+            label = AGENT_LABELS[agent]
+            ax.plot(
+                line.tau, line.fraction, style, color=colour, label=label, drawstyle="steps-post"
+            )
             if np.isfinite(line["low"]).all():
-                ax.fill_between(line.tau, line["low"], line["high"], color=colour, alpha=0.15)
+                band = {"color": colour, "alpha": 0.15, "step": "post"}
+                ax.fill_between(line.tau, line["low"], line["high"], **band)
         ax.set_title(metric, fontsize=9)
         ax.set_xlabel("threshold")
         ax.set_ylabel("fraction of runs above")

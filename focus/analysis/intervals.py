@@ -26,6 +26,9 @@ from focus.analysis.published import AGENTS, TABLE2_METRICS, applicable
 from focus.config import Bounds, NonNegativeInt
 
 FOCUS = AGENTS[0]
+# Differences closer to 0 than this are 0: what is left of summing equal per-episode values
+# (two agents' seed-phase runs can be identical).
+EQUAL = 1e-9
 # Thresholds of a performance profile: from 0 to the highest score of any run.
 PROFILE_POINTS = 51
 ESTIMATE_COLUMNS = ["env", "agent", "metric", "seeds"] + [
@@ -88,7 +91,8 @@ def _mean_and_iqm(scores: np.ndarray) -> np.ndarray:
 
 
 def _difference(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    return x.mean(axis=0) - y.mean(axis=0)
+    difference = x.mean(axis=0) - y.mean(axis=0)
+    return np.where(np.abs(difference) <= EQUAL, 0.0, difference)
 
 
 def improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
