@@ -161,3 +161,4 @@ def test_a_difference_left_by_floating_point_sums_is_none():
     runs = _runs({"focus": (0.3, 0.3), "p2e": (0.1 + 0.2, 0.1 + 0.2)})
     row = _row(intervals.comparisons(runs, ["rs_lift"], ["focus", "p2e"], STATS), metric="contact")
     assert row["difference"] == row["difference_low"] == row["difference_high"] == 0.0
+    assert row["improvement"] == row["improvement_low"] == row["improvement_high"] == 0.5

@@ -26,8 +26,8 @@ from focus.analysis.published import AGENTS, TABLE2_METRICS, applicable
 from focus.config import Bounds, NonNegativeInt
 
 FOCUS = AGENTS[0]
-# Differences closer to 0 than this are 0: what is left of summing equal per-episode values
-# (two agents' seed-phase runs can be identical).
+# Differences closer to 0 than this are 0, and runs this close tie: what is left of summing
+# equal per-episode values (two agents' seed-phase runs can be identical).
 EQUAL = 1e-9
 # Thresholds of a performance profile: from 0 to the highest score of any run.
 PROFILE_POINTS = 51
@@ -98,9 +98,9 @@ def _difference(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Per metric (column), rliable's probability of improvement of x over y
     (metrics.probability_of_improvement: the Mann-Whitney U over the pairs of runs, ties
-    counting one half), all columns in one call."""
-    above = (x[:, None, :] > y[None, :, :]).mean(axis=(0, 1))
-    return above + 0.5 * (x[:, None, :] == y[None, :, :]).mean(axis=(0, 1))
+    counting one half; runs within EQUAL of each other tie), all columns in one call."""
+    gap = x[:, None, :] - y[None, :, :]
+    return (gap > EQUAL).mean(axis=(0, 1)) + 0.5 * (np.abs(gap) <= EQUAL).mean(axis=(0, 1))
 
 
 def _difference_and_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
