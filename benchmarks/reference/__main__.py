@@ -2,7 +2,10 @@
 
   python -m benchmarks.reference parity --authors CHECKOUT --data PROBE_DATA --out DIR
   python -m benchmarks.reference train --authors CHECKOUT --env ENV --data PROBE_DATA --out DIR
+  python -m benchmarks.reference bench --authors CHECKOUT --data PROBE_DATA
+  python -m benchmarks.reference table --before CSV --after CSV --out parity.md
   python -m benchmarks.reference merge --ours METRICS.csv --authors-runs DIR... --out FILE
+  python -m benchmarks.reference figure --metrics MERGED.csv --out curves.png
 
 `parity` writes parity.csv (one row per model and term) for FOCUS and Dreamer under `code`
 at `small`; `train` runs our probe's recipe on their models (metrics.csv, train_<model>.csv
@@ -19,12 +22,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from benchmarks.reference import authors, parity
 from benchmarks.reference.adapter import TheirAgent
-from focus.agents import load_agent_config
+from focus.agents import load_agent_config, make_agent
 from focus.config import to_dict
+from focus.data import Replay
 from focus.errors import FocusError
 from focus.probe.config import PROBE_MODELS, ProbeConfig
 from focus.probe.train import Schedule, load_probe_data, spaces, train_world_models
@@ -108,6 +113,72 @@ def cmd_train(args: argparse.Namespace) -> None:
     (args.out / "probe.json").write_text(json.dumps(summary, indent=2, default=str))
 
 
+def cmd_bench(args: argparse.Namespace) -> None:
+    """Seconds per world-model update of ours and theirs, FOCUS and Dreamer at `small`,
+    alternating one update of each on the same batch (a ratio that holds while the machine
+    drifts); the median over `--updates`, after `--warmup`."""
+    checkout = authors.open_checkout(args.authors)
+    data = load_probe_data(args.env, args.data, _probe_config(1, 1))
+    obs, act = spaces(data.heldout, len(data.names))
+    sides = {}
+    for model in PROBE_MODELS:
+        cfg = load_agent_config(model, PRESET, {"device": "cpu"}, load_protocol(PROTOCOL))
+        ours = make_agent(model, obs, act, cfg)
+        wm, _ = authors.build_world_model(
+            checkout,
+            model,
+            cfg,
+            obs["rgb"].shape[0],
+            obs["proprio"].shape[0],
+            len(data.names),
+            act.shape[0],
+            torch.device("cpu"),
+        )
+        sides[f"ours/{model}"] = ours
+        sides[f"authors/{model}"] = TheirAgent(wm, checkout, cfg, len(data.names), ours.device)
+    sampler = Replay(data.train_dir, 10**9, extra_keys=data.extra_keys)
+    rng = np.random.default_rng(0)
+    times: dict[str, list[float]] = {name: [] for name in sides}
+    try:
+        for step in range(args.warmup + args.updates):
+            batch = sampler.sample(8, 16, rng)
+            for name, agent in sides.items():
+                began = time.perf_counter()
+                agent.train_world_model(agent.batch_tensors(batch))
+                if step >= args.warmup:
+                    times[name].append(time.perf_counter() - began)
+    finally:
+        sampler.close()
+    median = {name: float(np.median(t)) for name, t in times.items()}
+    for name, value in median.items():
+        print(f"{name:16s} {value:.3f} s per update (median of {args.updates})")
+    for model in PROBE_MODELS:
+        ratio = median[f"authors/{model}"] / median[f"ours/{model}"]
+        print(f"{model}: theirs / ours = {ratio:.2f}")
+
+
+def cmd_table(args: argparse.Namespace) -> None:
+    """parity.md: each model's terms before and after the fixes (two parity.csv files)."""
+    runs = {}
+    for label, path in (("before", args.before), ("after", args.after)):
+        with open(path, newline="") as f:
+            runs[label] = {(r["model"], r["term"]): r for r in csv.DictReader(f)}
+    lines = [
+        "| model | term | ours (after) | theirs (after) | rel. diff. before | rel. diff. after "
+        "| tolerance | agrees |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for key, after in runs["after"].items():
+        before = runs["before"].get(key)
+        agrees = float(after["rel_diff"]) <= float(after["tolerance"])
+        lines.append(
+            f"| {key[0]} | {key[1]} | {float(after['ours']):.6g} | {float(after['theirs']):.6g} "
+            f"| {before['rel_diff'] if before else '-'} | {after['rel_diff']} "
+            f"| {after['tolerance']} | {'yes' if agrees else '**no**'} |"
+        )
+    args.out.write_text("\n".join(lines) + "\n")
+
+
 def cmd_merge(args: argparse.Namespace) -> None:
     """docs/evidence/metrics.csv's columns plus `source`: our run's rows, then theirs."""
     rows = []
@@ -123,6 +194,12 @@ def cmd_merge(args: argparse.Namespace) -> None:
         writer = csv.DictWriter(f, [*fields, "source"])
         writer.writeheader()
         writer.writerows(rows)
+
+
+def cmd_figure(args: argparse.Namespace) -> None:
+    from benchmarks.reference.figure import write_figure
+
+    write_figure(args.metrics, args.out)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -146,11 +223,27 @@ def main(argv: list[str] | None = None) -> None:
     t.add_argument("--eval-every", type=int, default=500)
     t.add_argument("--log-every", type=int, default=50)
     t.set_defaults(run=cmd_train)
+    b = sub.add_parser("bench")
+    b.add_argument("--authors", type=Path, required=True)
+    b.add_argument("--env", default="rs_stack")
+    b.add_argument("--data", type=Path, required=True)
+    b.add_argument("--updates", type=int, default=30)
+    b.add_argument("--warmup", type=int, default=3)
+    b.set_defaults(run=cmd_bench)
+    tb = sub.add_parser("table")
+    tb.add_argument("--before", type=Path, required=True)
+    tb.add_argument("--after", type=Path, required=True)
+    tb.add_argument("--out", type=Path, required=True)
+    tb.set_defaults(run=cmd_table)
     m = sub.add_parser("merge")
     m.add_argument("--ours", type=Path, required=True)
     m.add_argument("--authors-runs", type=Path, nargs="+", required=True)
     m.add_argument("--out", type=Path, required=True)
     m.set_defaults(run=cmd_merge)
+    fg = sub.add_parser("figure")
+    fg.add_argument("--metrics", type=Path, required=True)
+    fg.add_argument("--out", type=Path, required=True)
+    fg.set_defaults(run=cmd_figure)
     args = parser.parse_args(argv)
     try:
         args.run(args)
