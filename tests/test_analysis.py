@@ -370,6 +370,10 @@ def test_the_random_control_in_tables_figure_and_report(tmp_path):
     assert "One seed: no interval can be given, so each cell holds the run's value alone." in report
     assert "| Red cube | FOCUS | +0.150 | +0.300 |" in report
     assert "| Red cube | FOCUS | mean | 0.200 | 0.400 |" in report
+    assert (
+        "|  | ang_disp | FOCUS = Dreamer | FOCUS > Dreamer | 0 of 1 as in the paper, 0 reversed "
+        "(one seed: no interval) |"
+    ) in report
     assert "|  | Dreamer | +0.050 | +0.100 |" in report
 
 

@@ -203,13 +203,13 @@ def _pairs(env: str, metric: str, ran: list[str], cells: pd.DataFrame, pairs: pd
             continue
         ordered += 1
         row, other = cells.loc[(env, a, metric)], cells.loc[(env, b, metric)]
+        excludes = _excludes_zero(_comparison(pairs, env, metric, a, b))
+        interval_known &= excludes is not None
         ours = row["mean"] - other["mean"]
         if abs(ours) <= _EQUAL:
             continue
         count = counts["same" if ours * paper > 0 else "reversed"]
         count[0] += 1
-        excludes = _excludes_zero(_comparison(pairs, env, metric, a, b))
-        interval_known &= excludes is not None
         count[1] += bool(excludes)
         count[2] += bool(_beyond(row, other))
     if not ordered:
