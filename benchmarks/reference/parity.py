@@ -131,9 +131,8 @@ def measure_ours(
     data = _our_batch(batch, param.dtype, param.device)
     scales = wm.cfg.loss
     wm.zero_grad(set_to_none=True)
-    with shared_draws(seed):
-        image = wm.image(data["rgb"], data["depth"])
-        post, prior, _ = wm.observe(data)
+    with shared_draws(seed), torch.no_grad():
+        post, prior, _ = wm.observe(data)  # the loss's states (same draws), with the prior
     with shared_draws(seed):
         out = wm.loss(data)
     out.loss.backward()
@@ -159,7 +158,6 @@ def measure_ours(
         terms["rgb"] = scales.object_recon * float(m["object_recon_loss"])
     if "object_pos_loss" in m:
         terms["objects_pos"] = scales.object_pos * float(m["object_pos_loss"])
-    del image
     groups = {p.ours: p.group for p in pairs}
     grads = group_norms({n: p.grad for n, p in wm.named_parameters()}, groups)
     return Measured(terms, grads, post.stoch.detach())
