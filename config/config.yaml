@@ -24,7 +24,7 @@ probe:
   # its settings: `probe` in config/budgets/<budget>.yaml
 recon:
   envs: [rs_lift, rs_stack]
-# The real-world path on a simulated recording (README: your own robot data); an overlay
+# The real-world path on a simulated recording (docs/offline.md); an overlay
 # says `offline: null` for none.
 offline:
   dataset: "{results}/recordings/rs_stack"   # recorded by `focus offline-record`

@@ -16,7 +16,7 @@ adapt: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
 dense: {envs: [rs_lift, rs_stack, ms_faucet]}
 probe: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
 recon: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
-offline: null                  # your robot's dataset here (README: your own robot data)
+offline: null                  # your robot's dataset here (docs/offline.md)
 resources:
   train: {gpus: 1, mem_mb: 32000, runtime: 2880}  # 17 threads: 10 env and 5 eval workers, loop, learner
   light: {mem_mb: 8000, runtime: 60}

@@ -1,6 +1,6 @@
 # Defaults of a recorded dataset's description: a dataset directory's own recording.yaml
 # overrides any of these keys (focus.recordings.episodes; the mask sources' blocks:
-# focus.masks.settings; README "Your own robot data").
+# focus.masks.settings; docs/offline.md).
 name: recording              # what the offline run's tables and figure call it
 format: robomimic            # robomimic: one HDF5 file in robomimic's layout; npz: a folder of .npz
 path: episodes.hdf5          # the file (robomimic) or folder (npz), relative to the dataset directory

@@ -262,7 +262,7 @@ def test_colour_tracker_follows_an_object_through_an_occlusion():
 def test_segment_and_offline_fail_in_one_line_before_writing(tmp_path, capsys):
     assert main(["segment", "--dataset", str(tmp_path), "--source", "colour"]) == 1
     assert capsys.readouterr().err.strip() == (
-        f"focus: error: {tmp_path} has no recording.yaml (README: your own robot data)"
+        f"focus: error: {tmp_path} has no recording.yaml (docs/offline.md)"
     )
     _npz(tmp_path, EPISODES)
     out = tmp_path / "run"

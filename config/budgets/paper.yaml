@@ -25,7 +25,7 @@ probe: {preset: paper, train_episodes: 210, heldout_episodes: 28, episode_steps:
         action_noise: 0.2, updates: 20000, eval_every: 2000, context: 5,
         moved_distance: 0.02, moved_angle: 0.2}
 # Offline world models on a recorded dataset (the paper's real-world reconstructions, on
-# your robot's episodes: README "your own robot data"); `record` sizes the simulated one.
+# your robot's episodes: docs/offline.md); `record` sizes the simulated one.
 offline: {preset: paper, updates: 20000, eval_every: 2000, checkpoint_every: 1000, context: 5,
           window: 50, moved_pixels: 2.0,
           record: {train_episodes: 210, heldout_episodes: 28, episode_steps: 125, image_size: 128,

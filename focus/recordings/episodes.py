@@ -94,7 +94,7 @@ class Recording:
 def load_recording(directory: Path) -> Recording:
     path = directory / DESCRIPTION
     if not path.exists():
-        raise RecordingError(f"{directory} has no {DESCRIPTION} (README: your own robot data)")
+        raise RecordingError(f"{directory} has no {DESCRIPTION} (docs/offline.md)")
     recording = build(Recording, merge(read_yaml(_DEFAULTS), read_yaml(path)))
     problems = []
     if not recording.objects or len(set(recording.objects)) != len(recording.objects):
