@@ -125,14 +125,17 @@ def test_study_config_plans_the_exploration_study(tmp_path):
         "all": 1,
         "total": 26,
     }
-    # Only the exploration figure: no adaptation or dense figure for stages it does not run.
+    # Only the exploration figures (its curves, the intervals of its one env, the profiles):
+    # no adaptation or dense figure for stages it does not run.
     (outputs,) = re.findall(r"rule figures:\n(?:\s+\w+: .*\n)*?\s+output: (.*)", plan)
     outputs = outputs.split(", ")
-    assert sorted(Path(path).relative_to(tmp_path / "p") for path in outputs) == [
-        Path(protocol, "figures", f"exploration_over_time.{ext}")
+    figures = ("exploration_over_time", "intervals_rs_lift", "performance_profiles")
+    assert sorted(Path(path).relative_to(tmp_path / "p") for path in outputs) == sorted(
+        Path(protocol, "figures", f"{figure}.{ext}")
         for protocol in ("code", "text")
+        for figure in figures
         for ext in ("pdf", "png")
-    ]
+    )
     study = load_run_config("study")
     assert (study.explore.frames, study.train_every, study.seed_frames) == (30000, 10, 4000)
     assert study.job_cores(learns=True) == 1  # the serial loop: two jobs at once on 2 cores
