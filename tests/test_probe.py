@@ -270,3 +270,39 @@ def test_probe_agent_set_reaches_one_model_or_both(stack_data, tmp_path, capsys)
     with (tmp_path / "metrics.csv").open(newline="") as f:
         scored = {r["model"] for r in csv.DictReader(f) if r["metric"] == "pos_error_cm"}
     assert scored == {"focus", "mean_position"}
+
+
+@pytest.mark.slow
+def test_probe_resumes_its_checkpoints_and_scores_the_training_episodes(stack_data, tmp_path):
+    """With `checkpoint_every`, a probe run stopped after 2 updates and rerun to 4 resumes
+    at 2 (its logs exactly those of one run of 4); a rerun with another seed refuses the
+    checkpoints. `scored_train_episodes` adds split `train_moved`: the moved frames of that
+    many training episodes, scored as the held-out ones are, at every evaluation."""
+    from focus.errors import FocusError
+    from focus.probe.train import run_probe
+
+    data, probe, _ = stack_data
+    probe = dataclasses.replace(
+        probe, updates=2, eval_every=1, checkpoint_every=1, scored_train_episodes=2
+    )
+    run_probe("rs_stack", data, tmp_path / "cut", probe, seed=0, log_every=1)
+    resumed = run_probe(
+        "rs_stack", data, tmp_path / "cut", dataclasses.replace(probe, updates=4), 0, 1
+    )
+    whole = run_probe(
+        "rs_stack", data, tmp_path / "whole", dataclasses.replace(probe, updates=4), 0, 1
+    )
+    assert resumed["resumed_at_update"] == 2 and whole["resumed_at_update"] == 0
+    for name in ("train_focus.csv", "train_dreamer.csv", "metrics.csv"):
+        cut = (tmp_path / "cut" / name).read_text().splitlines()
+        assert cut == (tmp_path / "whole" / name).read_text().splitlines(), name
+    with (tmp_path / "whole" / "metrics.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    train_rows = [r for r in rows if r["split"] == "train_moved"]
+    # per evaluation (4) and mode (2), on 2 objects: FOCUS 4 + own slot 2 + Dreamer 2 metrics
+    assert len(train_rows) == 4 * 2 * 2 * 8
+    assert {r["updates"] for r in train_rows} == {"1", "2", "3", "4"}
+    moved = {int(r["frames"]) for r in train_rows if r["object"] == "cubeA"}
+    assert len(moved) == 1 and moved.pop() > 0
+    with pytest.raises(FocusError, match="checkpoints of another configuration"):
+        run_probe("rs_stack", data, tmp_path / "cut", dataclasses.replace(probe, updates=6), 1, 1)

@@ -19,7 +19,8 @@ envs: {num: 2, overlap: true, eval_workers: 0}   # two worker processes; rounds 
 env_overrides: {episode_steps: 25}
 probe: {preset: small, train_episodes: 3, heldout_episodes: 2, episode_steps: 16,
         action_noise: 0.2, updates: 6, eval_every: 3, context: 4,
-        moved_distance: 0.02, moved_angle: 0.2}
+        moved_distance: 0.02, moved_angle: 0.2,
+        scored_train_episodes: 0, checkpoint_every: null}
 # Offline world models on a recorded dataset (focus offline-record / segment / offline).
 offline: {preset: small, updates: 6, eval_every: 3, checkpoint_every: 2, context: 4, window: 16,
           moved_pixels: 2.0,

@@ -23,7 +23,8 @@ env_overrides: {}
 # reconstruction claim).
 probe: {preset: paper, train_episodes: 210, heldout_episodes: 28, episode_steps: 125,
         action_noise: 0.2, updates: 20000, eval_every: 2000, context: 5,
-        moved_distance: 0.02, moved_angle: 0.2}
+        moved_distance: 0.02, moved_angle: 0.2,
+        scored_train_episodes: 0, checkpoint_every: null}
 # Offline world models on a recorded dataset (the paper's real-world reconstructions, on
 # your robot's episodes: docs/offline.md); `record` sizes the simulated one.
 offline: {preset: paper, updates: 20000, eval_every: 2000, checkpoint_every: 1000, context: 5,

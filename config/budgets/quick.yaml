@@ -24,7 +24,8 @@ env_overrides: {}
 # reproduce`; far too few updates for the masks to learn motion (docs/evidence/ has more).
 probe: {preset: small, train_episodes: 14, heldout_episodes: 14, episode_steps: 60,
         action_noise: 0.2, updates: 300, eval_every: 150, context: 5,
-        moved_distance: 0.02, moved_angle: 0.2}
+        moved_distance: 0.02, moved_angle: 0.2,
+        scored_train_episodes: 0, checkpoint_every: null}
 # Offline world models on a recorded dataset (docs/offline.md); `record` sizes
 # the simulated one (robosuite Stack in robomimic's layout, masks from the colour tracker).
 offline: {preset: small, updates: 300, eval_every: 150, checkpoint_every: 50, context: 5,

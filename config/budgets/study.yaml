@@ -28,7 +28,8 @@ envs: {num: 1, overlap: false, eval_workers: 0}
 env_overrides: {}
 probe: {preset: small, train_episodes: 14, heldout_episodes: 14, episode_steps: 60,
         action_noise: 0.2, updates: 300, eval_every: 150, context: 5,
-        moved_distance: 0.02, moved_angle: 0.2}
+        moved_distance: 0.02, moved_angle: 0.2,
+        scored_train_episodes: 0, checkpoint_every: null}
 offline: {preset: small, updates: 300, eval_every: 150, checkpoint_every: 50, context: 5,
           window: 30, moved_pixels: 2.0,
           record: {train_episodes: 12, heldout_episodes: 4, episode_steps: 60, image_size: 128,

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any
 
 from focus.agents.config import PRESETS
-from focus.config import Bounds, PositiveFloat, PositiveInt, UnitFloat
+from focus.config import Bounds, NonNegativeInt, PositiveFloat, PositiveInt, UnitFloat
 from focus.errors import ConfigError
 
 PROBE_MODELS = ("focus", "dreamer")  # the agents whose world models the probe trains
@@ -26,6 +26,12 @@ class ProbeConfig:
     context: PositiveInt  # observed frames before an open-loop prediction
     moved_distance: PositiveFloat  # metres from the episode's start pose: a "moved" frame
     moved_angle: PositiveFloat  # radians from the episode's start pose: a "moved" frame
+    # the first k training episodes' moved frames are scored too (split `train_moved`) at every
+    # evaluation, beside the held-out ones: how far the models fit what they train on
+    scored_train_episodes: NonNegativeInt
+    # updates between checkpoints: a rerun resumes where the last one stopped (None: it
+    # starts over)
+    checkpoint_every: PositiveInt | None
 
 
 def validate_schedule(block: str, schedule: Any, steps: int, steps_key: str) -> None:

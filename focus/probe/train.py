@@ -28,11 +28,15 @@ from focus.data import Replay
 from focus.errors import FocusError
 from focus.files import checkpoint
 from focus.files.logs import CsvLog, Progress
+from focus.files.rundir import config_digest
 from focus.probe import metrics as pm
 from focus.probe.config import PROBE_MODELS as MODELS
 from focus.probe.config import ProbeConfig
 from focus.probe.dataset import load_split, motion_keys
 from focus.protocols import Protocol, load_protocol
+
+# The code a probe run's checkpoints depend on (`Schedule.fingerprint`).
+CODE = (*provenance.TRAINING_CODE, "probe/*.py")
 
 
 @dataclass
@@ -222,6 +226,9 @@ class Schedule:
     log_every: int
     context: int  # observed frames before an open-loop prediction
     checkpoint_every: int | None  # None: no checkpoints, a rerun starts over
+    # what the checkpoints were made by (config, data, code): a checkpoint of another one is
+    # refused, not resumed; None: not checked (the caller's run directory checks)
+    fingerprint: str | None = None
 
 
 @dataclass
@@ -236,6 +243,9 @@ class ProbeData:
     train: dict[str, np.ndarray]
     heldout: dict[str, np.ndarray]
     splits: dict[str, list[np.ndarray]]
+    # the training episodes also scored, and their frames (split `train_moved`); None: none
+    scored_train: dict[str, np.ndarray] | None = None
+    train_splits: dict[str, list[np.ndarray]] | None = None
 
 
 @dataclass
@@ -284,6 +294,12 @@ def train_world_models(
     out.mkdir(parents=True, exist_ok=True)
     folder = out / "checkpoints" if schedule.checkpoint_every else None
     state = checkpoint.load_latest(folder) if folder else None
+    stale = state is not None and state.get("fingerprint") != schedule.fingerprint
+    if stale and schedule.fingerprint is not None:
+        raise FocusError(
+            f"{folder} holds checkpoints of another configuration, dataset or code: "
+            "remove it to start over, or choose another --out"
+        )
     paths = {"metrics": out / "metrics.csv", **{m: out / f"train_{m}.csv" for m in agents}}
     if state is None:
         for path in paths.values():
@@ -298,6 +314,9 @@ def train_world_models(
     rng = np.random.default_rng(seed)
     truth = data.heldout["segmentation"]
     target = model_images(agents["dreamer"], data.heldout)
+    train_target = (
+        None if data.scored_train is None else model_images(agents["dreamer"], data.scored_train)
+    )
     if state is None:
         start, seconds = 0, dict.fromkeys(agents, 0.0)
         baselines = score_mask_baselines(data.train["segmentation"], truth, data.splits, data.names)
@@ -334,7 +353,8 @@ def train_world_models(
                     write(model, {"update": update, "batch": digest, **losses})
             last = update == schedule.updates
             if update % schedule.eval_every == 0 or last:
-                for row in _evaluation(agents, data, target, schedule.context, update):
+                scores = _evaluation(agents, data, target, train_target, schedule.context, update)
+                for row in scores:
                     write("metrics", row)
             if folder and (update % schedule.checkpoint_every == 0 or last):
                 checkpoint.save(
@@ -346,6 +366,7 @@ def train_world_models(
                         "numpy_rng": rng.bit_generator.state,
                         "torch_rng": torch.get_rng_state(),
                         "rows": rows,
+                        "fingerprint": schedule.fingerprint,
                     },
                 )
             if update % max(schedule.updates // 50, 1) == 0 or last:
@@ -374,14 +395,22 @@ def load_probe_data(env_name: str, data_dir: Path, probe: ProbeConfig) -> ProbeD
     keys = motion_keys(len(names))
     heldout = load_split(data_dir / "heldout", keys)
     moved = pose_moved(heldout, len(names), probe.moved_distance, probe.moved_angle)
+    train = load_split(data_dir / "train", keys)
+    scored, train_splits = None, None
+    if probe.scored_train_episodes:
+        scored = {k: v[: probe.scored_train_episodes] for k, v in train.items()}
+        scored_moved = pose_moved(scored, len(names), probe.moved_distance, probe.moved_angle)
+        train_splits = {"train_moved": frame_splits(scored_moved, probe.context)["moved"]}
     return ProbeData(
         label=env_name,
         names=names,
         train_dir=data_dir / "train",
         extra_keys=keys,
-        train=load_split(data_dir / "train", keys),
+        train=train,
         heldout=heldout,
         splits=frame_splits(moved, probe.context),
+        scored_train=scored,
+        train_splits=train_splits,
     )
 
 
@@ -397,17 +426,32 @@ def run_probe(
 ) -> dict[str, Any]:
     """Trains both world models for `probe.updates`, scoring them every `probe.eval_every`;
     writes metrics.csv, train_<model>.csv, curves and an image grid, and probe.json last.
-    `agent_overrides` are each model's (by name), over the protocol's. A rerun starts
-    over."""
+    `agent_overrides` are each model's (by name), over the protocol's. With
+    `probe.checkpoint_every` a rerun resumes from `out/checkpoints` (refusing checkpoints of
+    another configuration, dataset or code); without, it starts over."""
     protocol = protocol or load_protocol()
     code = provenance.code()  # at the start: the commit may move during a long run
     data = load_probe_data(env_name, data_dir, probe)
     names, heldout = data.names, data.heldout
     (out / "probe.json").unlink(missing_ok=True)
-    schedule = Schedule(
-        probe.preset, probe.updates, probe.eval_every, log_every, probe.context, None
-    )
     agents = build_models(data, probe.preset, seed, agent_overrides, protocol)
+    made_by = {
+        # `updates` left out: a run continued to more updates resumes its checkpoints
+        "probe": {k: v for k, v in to_dict(probe).items() if k != "updates"},
+        "seed": seed,
+        "agents": {m: to_dict(a.cfg) for m, a in agents.items()},
+        "dataset": config_digest(json.loads((data_dir / "dataset.json").read_text())),
+        "code": provenance.code_digest(patterns=CODE),
+    }
+    schedule = Schedule(
+        probe.preset,
+        probe.updates,
+        probe.eval_every,
+        log_every,
+        probe.context,
+        probe.checkpoint_every,
+        config_digest(made_by),
+    )
     trained = train_world_models(data, out, schedule, seed, agents)
 
     from focus.probe.figures import showcase, write_curves, write_grid
@@ -422,6 +466,7 @@ def run_probe(
         "seed": seed,
         "updates": probe.updates,
         "seconds_per_update": trained.seconds_per_update,
+        "resumed_at_update": trained.resumed_at,
         "probe": to_dict(probe),
         "agent_configs": trained.configs,
         "dataset": str(data_dir),
@@ -447,17 +492,26 @@ def _row(env, updates, model, mode, split, obj, metric, value, count) -> dict[st
 
 
 def _evaluation(
-    agents: dict[str, Agent], data: ProbeData, target: np.ndarray, context: int, update: int
+    agents: dict[str, Agent],
+    data: ProbeData,
+    target: np.ndarray,
+    train_target: np.ndarray | None,
+    context: int,
+    update: int,
 ) -> list[dict[str, Any]]:
-    """The metrics.csv rows of one evaluation: posterior and open-loop scores of both."""
-    truth = data.heldout["segmentation"]
+    """The metrics.csv rows of one evaluation: posterior and open-loop scores of every model,
+    on the held-out episodes and, where `data` has them, on the scored training episodes."""
+    scored = [(data.heldout, target, data.splits)]
+    if data.scored_train is not None and train_target is not None and data.train_splits:
+        scored.append((data.scored_train, train_target, data.train_splits))
     rows = []
     for mode, seen in (("posterior", None), ("open_loop", context)):
-        predictions = {m: predict(a, data.heldout, seen) for m, a in agents.items()}
-        scores = score_models(predictions, target, truth, data.splits, data.names)
-        if _predicts_positions(agents):
-            true = data.heldout["object_pos"]
-            scores += score_positions(predictions, true, data.splits, data.names)
-        for row in scores:
-            rows.append(_row(data.label, update, row[0], mode, *row[1:]))
+        for episodes, images, splits in scored:
+            predictions = {m: predict(a, episodes, seen) for m, a in agents.items()}
+            scores = score_models(predictions, images, episodes["segmentation"], splits, data.names)
+            if _predicts_positions(agents):
+                true = episodes["object_pos"]
+                scores += score_positions(predictions, true, splits, data.names)
+            for row in scores:
+                rows.append(_row(data.label, update, row[0], mode, *row[1:]))
     return rows

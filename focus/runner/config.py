@@ -118,6 +118,11 @@ def load_run_config(
     if config.envs.eval_workers and not config.envs.overlap:
         raise ConfigError("config key 'envs.eval_workers' needs envs.overlap: true (or 0)")
     validate_schedule("probe", config.probe, config.probe.episode_steps, "episode_steps")
+    if config.probe.scored_train_episodes > config.probe.train_episodes:
+        raise ConfigError(
+            "config key 'probe.scored_train_episodes' must not exceed probe.train_episodes "
+            f"({config.probe.train_episodes}), got {config.probe.scored_train_episodes}"
+        )
     validate_schedule("offline", config.offline, config.offline.window, "window")
     return config
 
