@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Issue 37: the probe's learning curve past 5000 updates. FOCUS's and Dreamer's world models
+# under PROTOCOL (default code: the reading the reference harness checked against the
+# authors' models, docs/evidence/reference/), the probe evidence's recipe (the `quick`
+# budget's data, 42 training episodes, `small` models, seed 0) to UPDATES (default 20000),
+# scored every 500 updates on the held-out episodes and on 14 training episodes' moved frames
+# (split `train_moved`), checkpointed every 500: rerun the script to resume. CONTROL=1 runs
+# the data control instead: rs_stack with 4x the training episodes (168) to 10000 updates.
+# The probe data of scripts/probe_evidence.sh is reused where it is there.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export PATH="$PWD/.venv/bin:$PATH"
+PROTOCOL=${PROTOCOL:-code}
+UPDATES=${UPDATES:-20000}
+CONTROL=${CONTROL:-0}
+if [ "$CONTROL" = 1 ]; then
+    ENVS=(rs_stack); EPISODES=168; UPDATES=${CONTROL_UPDATES:-10000}
+    RESULTS=results/long/$PROTOCOL/control
+else
+    ENVS=(rs_lift rs_stack); EPISODES=42
+    RESULTS=results/long/$PROTOCOL/probe
+fi
+RECIPE=(--protocol "$PROTOCOL" --seed 0 --set probe.train_episodes=$EPISODES
+    --set probe.eval_every=500)
+RUN=(--set probe.updates="$UPDATES" --set probe.checkpoint_every=500
+    --set probe.scored_train_episodes=14)
+mkdir -p "$RESULTS"
+pids=()
+for env in "${ENVS[@]}"; do
+    data=results/evidence/$PROTOCOL/probe/$env/data
+    if [ "$EPISODES" != 42 ] || [ ! -f "$data/dataset.json" ]; then
+        data=$RESULTS/$env/data
+    fi
+    (
+        export OMP_NUM_THREADS=1
+        if [ ! -f "$data/dataset.json" ]; then
+            focus probe-data --env "$env" --budget quick "${RECIPE[@]}" --out "$data"
+        fi
+        focus probe --env "$env" --budget quick "${RECIPE[@]}" "${RUN[@]}" \
+            --data "$data" --out "$RESULTS/$env"
+    ) >> "$RESULTS/$env.log" 2>&1 &
+    pids+=($!)
+done
+for pid in "${pids[@]}"; do  # a failed env stops the script (its log says why)
+    wait "$pid"
+done
+echo "done: $RESULTS/<env>/metrics.csv"
