@@ -27,7 +27,8 @@ import torch
 
 from benchmarks.reference import authors, parity
 from benchmarks.reference.adapter import TheirAgent
-from focus.agents import load_agent_config, make_agent
+from benchmarks.reference.parity import PRESET, PROTOCOL
+from focus.agents import make_agent
 from focus.config import to_dict
 from focus.data import Replay
 from focus.errors import FocusError
@@ -36,7 +37,6 @@ from focus.probe.train import Schedule, load_probe_data, spaces, train_world_mod
 from focus.protocols import load_protocol
 from focus.runner.config import load_run_config
 
-PROTOCOL, PRESET = "code", "small"
 PARITY_FIELDS = ("model", "term", "ours", "theirs", "rel_diff", "tolerance")
 
 
@@ -75,20 +75,10 @@ def cmd_train(args: argparse.Namespace) -> None:
     probe = _probe_config(args.updates, args.eval_every)
     data = load_probe_data(args.env, args.data, probe)
     agents, yamls = {}, {}
-    obs, act = spaces(data.heldout, len(data.names))
     for model in PROBE_MODELS:
-        cfg = load_agent_config(model, PRESET, {"device": str(device)}, load_protocol(PROTOCOL))
+        cfg = parity.our_config(model)
         torch.manual_seed(args.seed)
-        wm, yaml = authors.build_world_model(
-            checkout,
-            model,
-            cfg,
-            obs["rgb"].shape[0],
-            obs["proprio"].shape[0],
-            len(data.names),
-            act.shape[0],
-            device,
-        )
+        wm, yaml = authors.world_model_for(checkout, model, cfg, data, device)
         agents[model] = TheirAgent(wm, checkout, cfg, len(data.names), device)
         yamls[model] = yaml
     schedule = Schedule(
@@ -122,18 +112,9 @@ def cmd_bench(args: argparse.Namespace) -> None:
     obs, act = spaces(data.heldout, len(data.names))
     sides = {}
     for model in PROBE_MODELS:
-        cfg = load_agent_config(model, PRESET, {"device": "cpu"}, load_protocol(PROTOCOL))
+        cfg = parity.our_config(model)
         ours = make_agent(model, obs, act, cfg)
-        wm, _ = authors.build_world_model(
-            checkout,
-            model,
-            cfg,
-            obs["rgb"].shape[0],
-            obs["proprio"].shape[0],
-            len(data.names),
-            act.shape[0],
-            torch.device("cpu"),
-        )
+        wm, _ = authors.world_model_for(checkout, model, cfg, data, ours.device)
         sides[f"ours/{model}"] = ours
         sides[f"authors/{model}"] = TheirAgent(wm, checkout, cfg, len(data.names), ours.device)
     sampler = Replay(data.train_dir, 10**9, extra_keys=data.extra_keys)

@@ -26,6 +26,7 @@ from torch import nn
 
 from focus.agents.config import AgentConfig
 from focus.errors import FocusError
+from focus.probe.train import ProbeData, spaces
 
 COMMIT = "b8eb2a3"  # the commit ../shared/AUTHORS-CODE.md read, and this harness runs
 # The observation keys of their envs, in their order (env/base_envs.py common_obs_space, then
@@ -221,6 +222,22 @@ def build_world_model(
             wm = checkout.dreamer.WorldModel(full, space, action_dim, None)
             wm.model_init()
     return wm.to(device), agent
+
+
+def world_model_for(
+    checkout: Checkout,
+    model: str,
+    cfg: AgentConfig,
+    data: ProbeData,
+    device: torch.device,
+    extra: tuple[str, ...] = (),
+) -> tuple[nn.Module, Any]:
+    """`build_world_model` for the shapes of a probe dataset `data`."""
+    obs, act = spaces(data.heldout, len(data.names))
+    size, proprio, objects = obs["rgb"].shape[0], obs["proprio"].shape[0], len(data.names)
+    return build_world_model(
+        checkout, model, cfg, size, proprio, objects, act.shape[0], device, extra
+    )
 
 
 def their_batch(batch: dict[str, Any], objects: int, device: torch.device) -> dict[str, Any]:

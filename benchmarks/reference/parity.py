@@ -290,6 +290,13 @@ VARIANTS = {
 }
 
 
+def our_config(model: str, overrides: dict[str, Any] | None = None) -> AgentConfig:
+    """Our config of `model` that the harness compares with theirs (`PROTOCOL`, `PRESET`,
+    on the CPU)."""
+    overrides = {"device": "cpu", **(overrides or {})}
+    return load_agent_config(model, PRESET, overrides, load_protocol(PROTOCOL))
+
+
 def build_pair(
     checkout: authors.Checkout,
     model: str,
@@ -298,20 +305,17 @@ def build_pair(
     overrides: dict[str, Any],
     extra: tuple[str, ...],
 ) -> tuple[WorldModel, nn.Module, Any, AgentConfig]:
-    """Our world model of `model` (`code`, `small`, from `seed`) and theirs at its sizes, with
-    our weights; the reward head's zero output layer drawn at random first, so that its term
-    and gradient are not zero on both sides by construction."""
+    """Our world model of `model` (from `seed`) and theirs at its sizes, with our weights;
+    the reward head's zero output layer drawn at random first, so that its term and
+    gradient are not zero on both sides by construction."""
     obs, act = spaces(data.heldout, len(data.names))
-    cfg = load_agent_config(model, PRESET, {"device": "cpu", **overrides}, load_protocol(PROTOCOL))
+    cfg = our_config(model, overrides)
     torch.manual_seed(seed)
     ours = make_agent(model, obs, act, cfg).wm
     with torch.no_grad():
         last = ours.reward_head[-1]
         nn.init.normal_(last.weight, std=1.0 / math.sqrt(last.in_features))
-    size, proprio, objects = obs["rgb"].shape[0], obs["proprio"].shape[0], len(data.names)
-    theirs, yaml = authors.build_world_model(
-        checkout, model, cfg, size, proprio, objects, act.shape[0], torch.device("cpu"), extra
-    )
+    theirs, yaml = authors.world_model_for(checkout, model, cfg, data, torch.device("cpu"), extra)
     return ours, theirs, yaml, cfg
 
 
