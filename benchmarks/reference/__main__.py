@@ -6,6 +6,7 @@
   python -m benchmarks.reference table --before CSV --after CSV --out parity.md
   python -m benchmarks.reference merge --ours METRICS.csv --authors-runs DIR... --out FILE
   python -m benchmarks.reference figure --metrics MERGED.csv --out curves.png
+  python -m benchmarks.reference scores --metrics MERGED.csv --updates 1000 3000 5000
 
 `parity` writes parity.csv (one row per model and term) for FOCUS and Dreamer under `code`
 at `small`; `train` runs our probe's recipe on their models (metrics.csv, train_<model>.csv
@@ -177,6 +178,44 @@ def cmd_merge(args: argparse.Namespace) -> None:
         writer.writerows(rows)
 
 
+SCORES = (
+    ("focus", "iou", "FOCUS IoU"),
+    ("focus", "rgb_mse", "FOCUS RGB"),
+    ("dreamer", "rgb_mse", "Dreamer RGB"),
+    ("focus", "pos_error_cm", "FOCUS pos (cm)"),
+    ("dreamer", "pos_error_cm", "Dreamer pos (cm)"),
+)
+
+
+def cmd_scores(args: argparse.Namespace) -> None:
+    """A markdown table of the merged metrics.csv: per env, object and update count, the
+    held-out moved-frame scores (posterior) of ours / theirs."""
+    with open(args.metrics, newline="") as f:
+        rows = [
+            r
+            for r in csv.DictReader(f)
+            if r["split"] == "moved" and r["mode"] in ("posterior", "none")
+        ]
+    value = {
+        (r["source"], r["env"], r["object"], r["updates"], r["model"], r["metric"]): r for r in rows
+    }
+    objects = list(dict.fromkeys((r["env"], r["object"]) for r in rows))
+    print(
+        "| env | object | updates | " + " | ".join(f"{t}: ours / theirs" for *_, t in SCORES) + " |"
+    )
+    print("|---|---|---|" + "---|" * len(SCORES))
+    for env, name in objects:
+        for updates in args.updates:
+            cells = []
+            for model, metric, _ in SCORES:
+                pair = [
+                    value.get((s, env, name, str(updates), model, metric))
+                    for s in ("ours", "authors")
+                ]
+                cells.append(" / ".join(f"{float(p['value']):.3f}" if p else "-" for p in pair))
+            print(f"| {env} | {name} | {updates} | " + " | ".join(cells) + " |")
+
+
 def cmd_figure(args: argparse.Namespace) -> None:
     from benchmarks.reference.figure import write_figure
 
@@ -221,6 +260,10 @@ def main(argv: list[str] | None = None) -> None:
     m.add_argument("--authors-runs", type=Path, nargs="+", required=True)
     m.add_argument("--out", type=Path, required=True)
     m.set_defaults(run=cmd_merge)
+    sc = sub.add_parser("scores")
+    sc.add_argument("--metrics", type=Path, required=True)
+    sc.add_argument("--updates", type=int, nargs="+", default=[1000, 3000, 5000])
+    sc.set_defaults(run=cmd_scores)
     fg = sub.add_parser("figure")
     fg.add_argument("--metrics", type=Path, required=True)
     fg.add_argument("--out", type=Path, required=True)
