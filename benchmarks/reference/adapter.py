@@ -40,8 +40,8 @@ class TheirState:
 class TheirWorldModel:
     """Their world model `wm` (OCWorldModel or WorldModel) as our probe reads a model."""
 
-    def __init__(self, wm: nn.Module, checkout: authors.Checkout, objects: int) -> None:
-        self.net, self.checkout, self.objects = wm, checkout, objects
+    def __init__(self, wm: nn.Module, checkout: authors.Checkout) -> None:
+        self.net, self.checkout = wm, checkout
         self.focus = "object_decoder" in wm.heads
 
     def image(self, rgb: torch.Tensor, depth: torch.Tensor) -> torch.Tensor:
@@ -101,7 +101,7 @@ class TheirAgent:
         device: torch.device,
     ) -> None:
         self.cfg, self.device, self.objects = cfg, device, objects
-        self.wm = TheirWorldModel(wm, checkout, objects)
+        self.wm = TheirWorldModel(wm, checkout)
         self.batch_keys = BATCH_KEYS
 
     def autocast(self) -> contextlib.AbstractContextManager:

@@ -18,6 +18,9 @@ from torch import nn
 
 from focus.errors import FocusError
 
+# Their layer of our vector head's output layer: one layer per key on their side (`rows`).
+VECTOR_OUT = "<their dense_proprio and dense_objects_pos>"
+
 
 @dataclass(frozen=True)
 class Pair:
@@ -79,7 +82,7 @@ def layer_pairs(wm: nn.Module, model: str) -> list[tuple[str, str, str]]:
     layers += _pairs(
         proprio[:-1], _their_mlp("heads.decoder._mlp_model", heads, None), "proprio_head"
     )
-    layers.append((proprio[-1], "VECTOR_OUT", "proprio_head"))
+    layers.append((proprio[-1], VECTOR_OUT, "proprio_head"))
     layers += _pairs(
         _linears(wm.reward_head, "reward_head"),
         _their_mlp("heads.reward", heads, "heads.reward._out._out"),
@@ -133,7 +136,7 @@ def parameter_map(
     for our_layer, their_layer, group in layer_pairs(ours, model):
         for kind in ("weight", "bias"):
             name = f"{our_layer}.{kind}"
-            if their_layer == "VECTOR_OUT":
+            if their_layer == VECTOR_OUT:
                 pairs.append(Pair(name, tuple(f"{t}.{kind}" for t in vector_out), "rows", group))
             elif our_layer == "encoder.mlp.0" and ours.encoder.positions and kind == "weight":
                 pairs.append(Pair(name, (f"{their_layer}.{kind}",), "encoder_cols", group))
