@@ -3,7 +3,7 @@ PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= $(MUJOCO_GL)
 
-.PHONY: setup test lint reproduce bench reference-setup
+.PHONY: setup test lint reproduce bench reference-setup image
 
 setup:
 	VENV=$(abspath $(VENV)) scripts/install.sh all
@@ -32,3 +32,8 @@ REFERENCE_VENV ?= .venv-reference
 reference-setup:
 	VENV=$(abspath $(REFERENCE_VENV)) scripts/install.sh python
 	$(REFERENCE_VENV)/bin/python -m pip install -q -c requirements/lock.txt -r requirements/reference.txt
+
+# The container image with docker or podman (scripts/image.sh, docs/cluster.md):
+#   make image [BASE_IMAGE=<image>] [ASSETS=skip]
+image:
+	BASE_IMAGE=$(BASE_IMAGE) ASSETS=$(ASSETS) scripts/image.sh

@@ -19,6 +19,8 @@ SYSTEM_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgles2 libglf
 MIN_MESA_MAJOR=23
 
 log() { echo "[install] $*"; }
+# shellcheck source=scripts/lib/apt_archive.sh
+. "$root/scripts/lib/apt_archive.sh"
 
 missing_packages() {
   local p
@@ -29,17 +31,6 @@ missing_packages() {
 
 mesa_major() {
   dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | sed -E 's/^([0-9]+:)?([0-9]+).*/\2/'
-}
-
-# The URI of the Debian archive this machine already uses for its main suite.
-debian_archive_uri() {
-  local codename=$1
-  {
-    grep -hs -A0 '^URIs:' /etc/apt/sources.list.d/*.sources /dev/null |
-      sed -E 's/^URIs:[[:space:]]*//' | tr ' ' '\n'
-    grep -hsE "^deb[[:space:]].*[[:space:]]${codename}[[:space:]]" /etc/apt/sources.list \
-      /etc/apt/sources.list.d/*.list /dev/null | sed -E 's/^deb[[:space:]]+(\[[^]]*\][[:space:]]+)?([^[:space:]]+).*/\2/'
-  } | grep -v -e security -e '^$' | grep -i debian | head -n 1
 }
 
 add_backports() {

@@ -13,6 +13,11 @@ slurm-requeue: true
 latency-wait: 120
 keep-going: true
 printshellcmds: true
+# Keep every job's SLURM log. Without this the executor deletes the logs of successful jobs and
+# then every empty folder under .snakemake/slurm_logs, at the exit of any Snakemake run with
+# this executor in the checkout (a dry run too): a pending job's folder with it, so that the
+# job dies at launch ("Could not open stdout file", signal 53).
+slurm-keep-successful-logs: true
 default-resources:
   slurm_partition: gpu          # set to your cluster's partition
   slurm_account: ""             # set if your cluster needs one
