@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
+import venv
 from pathlib import Path
 
 import pytest
@@ -39,8 +41,15 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 # `make test` runs the suite on pytest-xdist workers, each module whole on one worker, handed
 # out in collection order: the longest modules first (measured: the pipeline test alone takes
-# about 4 minutes), so that none of them starts last and runs on while the other workers idle.
-LONGEST_FIRST = ("test_workflow.py", "test_runtime.py", "test_agents.py", "test_reruns.py")
+# about 4 minutes, the SLURM module, where a cluster runs, its pipeline twice), so that none of
+# them starts last and runs on while the other workers idle.
+LONGEST_FIRST = (
+    "test_slurm.py",
+    "test_workflow.py",
+    "test_runtime.py",
+    "test_agents.py",
+    "test_reruns.py",
+)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -63,3 +72,23 @@ def stack_recording(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("recording") / "rs_stack"
     record_robot_dataset("rs_stack", load_run_config("ci").offline.record, out, 0, {})
     return out
+
+
+@pytest.fixture(scope="module")
+def orchestrator(tmp_path_factory) -> Path:
+    """Snakemake + the SLURM executor plugin from requirements/orchestrator.txt, in their own
+    environment (the plugin needs numpy >= 2; the project needs numpy < 2)."""
+    where = tmp_path_factory.mktemp("orchestrator")
+    venv.create(where, with_pip=True)
+    pip = [str(where / "bin" / "python"), "-m", "pip", "install", "-q"]
+    result = subprocess.run(
+        [*pip, "-r", str(Path(__file__).parents[1] / "requirements" / "orchestrator.txt")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if result.returncode != 0:
+        reason = f"cannot install the orchestrator environment: {result.stderr[-500:]}"
+        print(reason)
+        pytest.skip(reason)
+    return where / "bin"

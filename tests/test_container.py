@@ -8,7 +8,6 @@ import re
 import shutil
 import subprocess
 import sys
-import venv
 from pathlib import Path
 
 import pytest
@@ -36,6 +35,16 @@ def test_dockerfile_uses_the_shared_install_script_lock_and_assets():
     base = next(args for word, args in steps if word == "ARG" and args.startswith("BASE_IMAGE="))
     assert "nvidia/cuda:" in base and "runtime" in base
     assert any("scripts/install.sh system" in r for r in runs)
+    # What the install script sources is in the image before its system step runs.
+    sourced = re.findall(r'^\. "\$root/(\S+)"', (ROOT / "scripts/install.sh").read_text(), re.M)
+    system = next(k for k, (w, a) in enumerate(steps) if "scripts/install.sh system" in a)
+    copied = {a.split()[0] for w, a in steps[:system] if w == "COPY"}
+    assert sourced and set(sourced) <= copied, (sourced, copied)
+    # The asset download is in the real build; skipping it is an argument the image records.
+    assert "MANISKILL_ASSETS=download" in [a for w, a in steps if w == "ARG"]
+    assert "org.focus-repro.maniskill-assets=${MANISKILL_ASSETS}" in [
+        a for w, a in steps if w == "LABEL"
+    ]
     assert any("scripts/install.sh python" in r for r in runs)
     assert any("focus assets download" in r for r in runs)
     # The install script is the one `make setup` runs, and it installs from the lock file.
@@ -114,26 +123,6 @@ def test_every_command_of_the_paper_plan_runs_in_the_image():
             assert rule["local"], rule
         else:
             assert rule["shell"] and rule["image"] == image, rule
-
-
-@pytest.fixture(scope="module")
-def orchestrator(tmp_path_factory) -> Path:
-    """Snakemake + the SLURM executor plugin from requirements/orchestrator.txt, in their own
-    environment (the plugin needs numpy >= 2; the project needs numpy < 2)."""
-    where = tmp_path_factory.mktemp("orchestrator")
-    venv.create(where, with_pip=True)
-    pip = [str(where / "bin" / "python"), "-m", "pip", "install", "-q"]
-    result = subprocess.run(
-        [*pip, "-r", str(ROOT / "requirements" / "orchestrator.txt")],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    if result.returncode != 0:
-        reason = f"cannot install the orchestrator environment: {result.stderr[-500:]}"
-        print(reason)
-        pytest.skip(reason)
-    return where / "bin"
 
 
 def _dry_run(bin_dir: Path, *args: str) -> subprocess.CompletedProcess:

@@ -1,0 +1,316 @@
+"""The ci pipeline through a real SLURM cluster and workflow/profiles/slurm, as a cluster user
+runs it (docs/cluster.md): every rule its own SLURM job; a training job requeued and another
+cancelled mid-run, each resuming from its checkpoint; the orchestrator itself killed -9 and
+run again; then the same config run locally, table cell for table cell. Runs wherever a SLURM
+controller answers (`scripts/local_slurm.sh start`, which .ci/run does); skipped in one line
+otherwise."""
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from focus.files.rundir import RunDirectory
+
+ROOT = Path(__file__).resolve().parents[1]
+PROFILE = [
+    "--profile",
+    "workflow/profiles/slurm",
+    "--workflow-profile",
+    "workflow/profiles/slurm-local",
+]
+EXPLORE = "text/explore/rs_lift/{agent}/seed0"
+TRAINING = [
+    f"text/{stage}/rs_lift/{agent}/seed0"
+    for stage in ("explore", "dense")
+    for agent in ("focus", "dreamer")
+]
+CSVS = ("episodes.csv", "eval.csv", "train.csv")
+
+pytestmark = pytest.mark.slow
+
+
+def _no_cluster() -> str | None:
+    """Why no SLURM cluster can take jobs here, or None."""
+    if shutil.which("sbatch") is None:
+        return "no sbatch on this machine: scripts/local_slurm.sh start makes a local cluster"
+    answer = subprocess.run(["sinfo", "-h", "-o", "%a %T"], capture_output=True, text=True)
+    if answer.returncode != 0 or not re.search(r"^up (idle|mixed|allocated)", answer.stdout, re.M):
+        said = (answer.stderr or answer.stdout).strip().splitlines()[-1:] or ["no node up"]
+        return f"no SLURM controller takes jobs ({said[0]}): scripts/local_slurm.sh start"
+    return None
+
+
+@pytest.fixture(scope="module")
+def cluster() -> None:
+    reason = _no_cluster()
+    if reason:
+        print(reason)
+        pytest.skip(reason)
+
+
+def _env(orchestrator: Path) -> dict[str, str]:
+    # The orchestrator's snakemake first; the jobs' `focus` from the project's environment.
+    path = f"{orchestrator}:{Path(sys.executable).parent}:{os.environ['PATH']}"
+    return {**os.environ, "PATH": path}
+
+
+def _command(orchestrator: Path, where: Path, *extra: str) -> list[str]:
+    return [
+        str(orchestrator / "snakemake"),
+        *PROFILE,
+        "--configfile",
+        "config/ci.yaml",
+        "--config",
+        f"results={where / 'results'}",
+        f"reports={where / 'reports'}",
+        *extra,
+    ]
+
+
+def _job_of(run_dir: Path) -> str | None:
+    """The SLURM job id of the process holding `run_dir`'s lock, while it trains."""
+    try:
+        pid = int((run_dir / ".lock").read_text().split()[0])
+        environ = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+    except (OSError, ValueError, IndexError):
+        return None
+    for entry in environ:
+        if entry.startswith(b"SLURM_JOB_ID="):
+            return entry.split(b"=", 1)[1].decode()
+    return None
+
+
+def _interrupt_mid_run(results: Path, actions: dict[str, list[str]], timeout: float) -> dict:
+    """For each run directory in `actions`: once it holds a checkpoint and no summary, runs
+    the action (a command, given the job id) on the job training it. Returns {run: job id}."""
+    done: dict[str, str] = {}
+    deadline = time.monotonic() + timeout
+    while len(done) < len(actions) and time.monotonic() < deadline:
+        for run, action in actions.items():
+            run_dir = results / run
+            if run in done or not (run_dir / "checkpoints" / "last.pt").exists():
+                continue
+            job = _job_of(run_dir)
+            if job and not (run_dir / "summary.json").exists():
+                subprocess.run([*action, job], check=True, capture_output=True)
+                done[run] = job
+        time.sleep(0.1)
+    assert len(done) == len(actions), f"interrupted only {done} of {list(actions)}"
+    return done
+
+
+def _our_jobs_left(jobs: set[str]) -> set[str]:
+    listed = subprocess.run(["squeue", "-h", "-o", "%i"], capture_output=True, text=True)
+    return jobs & set(listed.stdout.split())
+
+
+def _submitted(log: str) -> dict[str, list[str]]:
+    """{rule: SLURM job ids} of every submission in a Snakemake log."""
+    found: dict[str, list[str]] = {}
+    pattern = r"submitted with SLURM jobid (\d+) \(log: \S*/slurm_logs/rule_(\w+)/"
+    for job, rule in re.findall(pattern, log):
+        found.setdefault(rule, []).append(job)
+    return found
+
+
+def _states(jobs: list[str]) -> dict[str, str]:
+    listed = subprocess.run(
+        ["sacct", "-n", "-X", "-P", "-o", "jobid,state", "-j", ",".join(jobs)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return dict(line.split("|", 1) for line in listed.stdout.split())
+
+
+@pytest.fixture(scope="module")
+def slurm_run(cluster, orchestrator, tmp_path_factory) -> dict:
+    """The ci pipeline submitted through the SLURM profile. Mid-run, explore FOCUS is requeued
+    (`scontrol requeue`) and explore Dreamer cancelled (`scancel`: the profile's retry
+    resubmits it); then, while jobs run, Snakemake is killed -9. Its jobs finish on their own;
+    `--unlock` and the same command finish the pipeline."""
+    where = tmp_path_factory.mktemp("slurm")
+    env = _env(orchestrator)
+    first = where / "first.log"
+    started = time.monotonic()
+    with first.open("w") as log:
+        process = subprocess.Popen(
+            _command(orchestrator, where), stdout=log, stderr=subprocess.STDOUT, cwd=ROOT, env=env
+        )
+    interrupted = _interrupt_mid_run(
+        where / "results",
+        {
+            EXPLORE.format(agent="focus"): ["scontrol", "requeue"],
+            EXPLORE.format(agent="dreamer"): ["scancel"],
+        },
+        timeout=600,
+    )
+    while not re.search(
+        r"^Job \d+ has been submitted .*rule_(dense|adapt)/", first.read_text(), re.M
+    ):
+        assert process.poll() is None, first.read_text()[-3000:]
+        time.sleep(0.2)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    orphans = {job for jobs in _submitted(first.read_text()).values() for job in jobs}
+    deadline = time.monotonic() + 600
+    while _our_jobs_left(orphans) and time.monotonic() < deadline:
+        time.sleep(1)
+    assert not _our_jobs_left(orphans), "the killed orchestrator's jobs never ended"
+    command = _command(orchestrator, where)
+    unlock = subprocess.run([*command, "--unlock"], cwd=ROOT, env=env, capture_output=True)
+    assert unlock.returncode == 0, unlock.stderr[-2000:]
+    second = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+    assert second.returncode == 0, second.stdout[-3000:] + second.stderr[-3000:]
+    return {
+        "where": where,
+        "interrupted": interrupted,
+        "logs": [first.read_text(), second.stdout + second.stderr],
+        "seconds": time.monotonic() - started,
+    }
+
+
+@pytest.fixture(scope="module")
+def local_run(slurm_run, tmp_path_factory) -> Path:
+    """The same config with Snakemake's local executor, after the cluster's run."""
+    where = tmp_path_factory.mktemp("local")
+    snakemake = Path(sys.executable).parent / "snakemake"
+    started = time.monotonic()
+    result = subprocess.run(
+        [
+            str(snakemake),
+            "--cores",
+            "2",
+            "--configfile",
+            "config/ci.yaml",
+            "--config",
+            f"results={where / 'results'}",
+            f"reports={where / 'reports'}",
+        ],
+        cwd=ROOT,
+        env=_env(Path(sys.executable).parent),
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    print(
+        f"ci pipeline: SLURM {slurm_run['seconds']:.0f} s (with the interruptions), "
+        f"local {time.monotonic() - started:.0f} s"
+    )
+    return where
+
+
+@pytest.mark.timeout(1500)
+def test_every_rule_is_a_slurm_job_that_completed(slurm_run):
+    submitted: dict[str, list[str]] = {}
+    for log in slurm_run["logs"]:
+        for rule, jobs in _submitted(log).items():
+            submitted.setdefault(rule, []).extend(jobs)
+    # Every rule of the DAG but the local one (scope), each as SLURM jobs of its own
+    assert {
+        "envcheck",
+        "explore",
+        "adapt",
+        "dense",
+        "probe_data",
+        "probe",
+        "recon",
+        "aggregate",
+        "figures",
+        "report",
+    } <= set(submitted), sorted(submitted)
+    assert "scope" not in submitted
+    states = _states([job for jobs in submitted.values() for job in jobs])
+    requeued = slurm_run["interrupted"][EXPLORE.format(agent="focus")]
+    cancelled = slurm_run["interrupted"][EXPLORE.format(agent="dreamer")]
+    assert states[requeued] == "COMPLETED"  # the same job, run again after its requeue
+    assert states[cancelled].startswith("CANCELLED")
+    # The jobs of the final run all completed; the killed run's went on to completion alone
+    final = _submitted(slurm_run["logs"][1])
+    assert all(states[job] == "COMPLETED" for jobs in final.values() for job in jobs), states
+    assert (slurm_run["where"] / "reports" / "REPORT.md").stat().st_size > 0
+
+
+@pytest.mark.timeout(1500)
+def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, local_run):
+    results = slurm_run["where"] / "results"
+    for run in TRAINING:
+        sessions = json.loads((results / run / "sessions.json").read_text())["sessions"]
+        began = [s["began_at_frame"] for s in sessions]
+        if run in slurm_run["interrupted"]:
+            assert len(began) == 2 and began[0] == 0 < began[1], (run, began)  # resumed
+        else:
+            assert began == [0], (run, began)  # trained once, orchestrator killed or not
+        for name in CSVS:  # the interrupted runs' logs equal an uninterrupted run's
+            assert (results / run / name).read_text() == (
+                local_run / "results" / run / name
+            ).read_text(), (run, name)
+
+
+@pytest.mark.timeout(1500)
+def test_the_slurm_run_reports_the_same_cells_as_a_local_run(slurm_run, local_run):
+    for table in ("table1_sparse_found", "table2_exploration"):
+        cluster = pd.read_csv(slurm_run["where"] / "reports" / "text" / "data" / f"{table}.csv")
+        local = pd.read_csv(local_run / "reports" / "text" / "data" / f"{table}.csv")
+        pd.testing.assert_frame_equal(cluster, local)
+
+
+def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
+    cluster, orchestrator, tmp_path
+):
+    """sbatch refuses a job larger than the partition (EnforcePartLimits) and Snakemake's log
+    gives sbatch's reason; a job that fails (its run directory held by another process) is
+    named in Snakemake's log with its state, and its rule's log ends in the stage's one-line
+    error."""
+    env = _env(orchestrator)
+    card = tmp_path / "big" / "results" / "envcheck" / "rs_lift" / "card.json"
+    too_big = subprocess.run(
+        [
+            *_command(
+                orchestrator,
+                tmp_path / "big",
+                "--set-resources",
+                "envcheck:mem_mb=100000000",
+                "--retries",
+                "0",
+            ),
+            str(card),
+        ],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert too_big.returncode != 0
+    log = too_big.stdout + too_big.stderr
+    assert "Memory required by task is not available" in log, log[-3000:]
+    run_dir = tmp_path / "held" / "results" / "text" / "explore" / "rs_lift" / "random" / "seed0"
+    run_dir.mkdir(parents=True)
+    with RunDirectory(run_dir):
+        failed = subprocess.run(
+            [
+                *_command(orchestrator, tmp_path / "held", "--retries", "0"),
+                str(run_dir / "summary.json"),
+            ],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+    assert failed.returncode != 0
+    log = failed.stdout + failed.stderr
+    assert "Error in rule explore" in log and "SLURM status is: 'FAILED'" in log, log[-3000:]
+    rule_log = (
+        tmp_path / "held" / "results" / "logs" / "text" / "explore" / "rs_lift_random_seed0.log"
+    )
+    last = rule_log.read_text().strip().splitlines()[-1]
+    assert last.startswith(f"focus: {run_dir} is in use by process {os.getpid()} "), last
