@@ -12,9 +12,10 @@ LOCK=$root/requirements/lock.txt
 CUDA_LOCK=$root/requirements/lock-cuda.txt
 EXTRAS=${EXTRAS:-dev,sam2}
 
-# EGL/OSMesa for MuJoCo, Vulkan (lavapipe on CPU) for SAPIEN.
+# EGL/OSMesa for MuJoCo, Vulkan (lavapipe on CPU) for SAPIEN, and what OpenCV's wheel
+# (opencv-python, which robosuite imports) links beyond the libraries it bundles.
 SYSTEM_PACKAGES=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgles2 libglfw3
-  mesa-vulkan-drivers libvulkan1 vulkan-tools)
+  mesa-vulkan-drivers libvulkan1 vulkan-tools libglib2.0-0 libsm6 libice6)
 # SAPIEN 3 needs descriptorBindingPartiallyBound, which lavapipe has from Mesa 23 on.
 MIN_MESA_MAJOR=23
 

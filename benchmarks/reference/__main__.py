@@ -4,7 +4,7 @@
   python -m benchmarks.reference train --authors CHECKOUT --env ENV --data PROBE_DATA --out DIR
   python -m benchmarks.reference bench --authors CHECKOUT --data PROBE_DATA
   python -m benchmarks.reference table --before CSV --after CSV --out parity.md
-  python -m benchmarks.reference merge --ours METRICS.csv --authors-runs DIR... --out FILE
+  python -m benchmarks.reference merge --ours-runs DIR... --authors-runs DIR... --out FILE
   python -m benchmarks.reference figure --metrics MERGED.csv --out curves.png
   python -m benchmarks.reference scores --metrics MERGED.csv --updates 1000 3000 5000
 
@@ -162,15 +162,19 @@ def cmd_table(args: argparse.Namespace) -> None:
 
 
 def cmd_merge(args: argparse.Namespace) -> None:
-    """docs/evidence/metrics.csv's columns plus `source`: our run's rows, then theirs."""
+    """docs/evidence/metrics.csv's columns plus `source`: our runs' rows, then theirs, up to
+    --max-updates and without the training split (their runs score the held-out one)."""
     rows = []
-    for source, path in [("ours", args.ours)] + [
-        ("authors", p / "metrics.csv") for p in args.authors_runs
-    ]:
-        with open(path, newline="") as f:
+    runs = [("ours", p) for p in args.ours_runs] + [("authors", p) for p in args.authors_runs]
+    for source, run in runs:
+        with open(run / "metrics.csv", newline="") as f:
             reader = csv.DictReader(f)
             fields = reader.fieldnames
-            rows += [{**r, "source": source} for r in reader]
+            rows += [
+                {**r, "source": source}
+                for r in reader
+                if int(r["updates"]) <= args.max_updates and r["split"] != "train_moved"
+            ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w", newline="") as f:
         writer = csv.DictWriter(f, [*fields, "source"])
@@ -256,8 +260,9 @@ def main(argv: list[str] | None = None) -> None:
     tb.add_argument("--out", type=Path, required=True)
     tb.set_defaults(run=cmd_table)
     m = sub.add_parser("merge")
-    m.add_argument("--ours", type=Path, required=True)
+    m.add_argument("--ours-runs", type=Path, nargs="+", required=True)
     m.add_argument("--authors-runs", type=Path, nargs="+", required=True)
+    m.add_argument("--max-updates", type=int, default=5000)
     m.add_argument("--out", type=Path, required=True)
     m.set_defaults(run=cmd_merge)
     sc = sub.add_parser("scores")
