@@ -129,7 +129,7 @@ def _states(jobs: list[str]) -> dict[str, str]:
         text=True,
         check=True,
     )
-    return dict(line.split("|", 1) for line in listed.stdout.split())
+    return dict(line.split("|", 1) for line in listed.stdout.splitlines() if line)
 
 
 @pytest.fixture(scope="module")
@@ -292,7 +292,7 @@ def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
     )
     assert too_big.returncode != 0
     log = too_big.stdout + too_big.stderr
-    assert "Memory required by task is not available" in log, log[-3000:]
+    assert "sbatch: error: Memory specification can not be satisfied" in log, log[-3000:]
     run_dir = tmp_path / "held" / "results" / "text" / "explore" / "rs_lift" / "random" / "seed0"
     run_dir.mkdir(parents=True)
     with RunDirectory(run_dir):
@@ -313,4 +313,4 @@ def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
         tmp_path / "held" / "results" / "logs" / "text" / "explore" / "rs_lift_random_seed0.log"
     )
     last = rule_log.read_text().strip().splitlines()[-1]
-    assert last.startswith(f"focus: {run_dir} is in use by process {os.getpid()} "), last
+    assert last.startswith(f"focus: error: {run_dir} is in use by process {os.getpid()} "), last
