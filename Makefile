@@ -9,10 +9,12 @@ setup:
 	VENV=$(abspath $(VENV)) scripts/install.sh all
 
 # The suite on pytest-xdist workers, a module to a worker (its fixtures built once), as many as
-# the cores up to TEST_WORKERS; tests/conftest.py gives each worker its share of the threads.
+# the cores up to TEST_WORKERS; tests/conftest.py gives each worker its share of the threads
+# and orders the modules longest first, which xdist keeps only without its own reordering
+# (by number of tests: it would start the 4-test SLURM module last).
 TEST_WORKERS ?= 4
 test: setup
-	$(PY) -m pytest -n auto --maxprocesses $(TEST_WORKERS) --dist loadscope
+	$(PY) -m pytest -n auto --maxprocesses $(TEST_WORKERS) --dist loadscope --no-loadscope-reorder
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -146,7 +146,7 @@ stop_daemons() {
 stop() {
   stop_daemons slurmd slurmctld slurmdbd
   if running mariadbd; then mysqladmin -u root shutdown || true; fi
-  pkill -x munged 2>/dev/null || true
+  stop_daemons munged
   log "stopped"
 }
 
