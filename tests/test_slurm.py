@@ -271,43 +271,23 @@ def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
     gives sbatch's reason; a job that fails (its run directory held by another process) is
     named in Snakemake's log with its state, and its rule's log ends in the stage's one-line
     error."""
-    env = _env(orchestrator)
+
+    def failing(where: Path, target: Path, *extra: str) -> str:
+        """Snakemake's log of a run for `target` that must fail."""
+        command = [*_command(orchestrator, where, *extra, "--retries", "0"), str(target)]
+        result = subprocess.run(
+            command, cwd=ROOT, env=_env(orchestrator), capture_output=True, text=True
+        )
+        assert result.returncode != 0, result.stdout[-2000:]
+        return result.stdout + result.stderr
+
     card = tmp_path / "big" / "results" / "envcheck" / "rs_lift" / "card.json"
-    too_big = subprocess.run(
-        [
-            *_command(
-                orchestrator,
-                tmp_path / "big",
-                "--set-resources",
-                "envcheck:mem_mb=100000000",
-                "--retries",
-                "0",
-            ),
-            str(card),
-        ],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
-    assert too_big.returncode != 0
-    log = too_big.stdout + too_big.stderr
+    log = failing(tmp_path / "big", card, "--set-resources", "envcheck:mem_mb=100000000")
     assert "sbatch: error: Memory specification can not be satisfied" in log, log[-3000:]
     run_dir = tmp_path / "held" / "results" / "text" / "explore" / "rs_lift" / "random" / "seed0"
     run_dir.mkdir(parents=True)
     with RunDirectory(run_dir):
-        failed = subprocess.run(
-            [
-                *_command(orchestrator, tmp_path / "held", "--retries", "0"),
-                str(run_dir / "summary.json"),
-            ],
-            cwd=ROOT,
-            env=env,
-            capture_output=True,
-            text=True,
-        )
-    assert failed.returncode != 0
-    log = failed.stdout + failed.stderr
+        log = failing(tmp_path / "held", run_dir / "summary.json")
     assert "Error in rule explore" in log and "SLURM status is: 'FAILED'" in log, log[-3000:]
     rule_log = (
         tmp_path / "held" / "results" / "logs" / "text" / "explore" / "rs_lift_random_seed0.log"
