@@ -209,7 +209,7 @@ def local_run(slurm_run, tmp_path_factory) -> Path:
     return where
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
 def test_every_rule_is_a_slurm_job_that_completed(slurm_run):
     submitted: dict[str, list[str]] = {}
     for log in slurm_run["logs"]:
@@ -240,7 +240,7 @@ def test_every_rule_is_a_slurm_job_that_completed(slurm_run):
     assert (slurm_run["where"] / "reports" / "REPORT.md").stat().st_size > 0
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
 def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, local_run):
     results = slurm_run["where"] / "results"
     for run in TRAINING:
@@ -256,7 +256,7 @@ def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, 
             ).read_text(), (run, name)
 
 
-@pytest.mark.timeout(1500)
+@pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
 def test_the_slurm_run_reports_the_same_cells_as_a_local_run(slurm_run, local_run):
     for table in ("table1_sparse_found", "table2_exploration"):
         cluster = pd.read_csv(slurm_run["where"] / "reports" / "text" / "data" / f"{table}.csv")
