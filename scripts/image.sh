@@ -9,8 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=scripts/lib/engine.sh
 . scripts/lib/engine.sh
-version=$(sed -nE 's/^version = "(.*)"/\1/p' pyproject.toml | head -n 1)
-TAG=${TAG:-focus-repro:$version}
+TAG=${TAG:-$DEFAULT_TAG}
 args=(--tag "$TAG" --network host "${LIMIT_FLAGS[@]}")
 [ -z "${BASE_IMAGE:-}" ] || args+=(--build-arg "BASE_IMAGE=$BASE_IMAGE")
 case "${ASSETS:-download}" in

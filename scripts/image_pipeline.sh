@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 # shellcheck source=scripts/lib/engine.sh
 . scripts/lib/engine.sh
 OUT=$(mkdir -p "$1" && cd "$1" && pwd)
-IMAGE=${2:-focus-repro:$(sed -nE 's/^version = "(.*)"/\1/p' pyproject.toml | head -n 1)}
+IMAGE=${2:-$DEFAULT_TAG}
 # OUT is written by the image's user: its uid owns the folder.
 uid=$(engine run --rm "${LIMIT_FLAGS[@]}" "$IMAGE" id -u)
 [ "$uid" != 0 ] || { echo "$IMAGE runs as root: expected its non-root user" >&2; exit 1; }

@@ -1,4 +1,4 @@
-# Sourced by the container scripts (scripts/image.sh, scripts/debian_base.sh, scripts/in_image.sh).
+# Sourced by the container scripts (scripts/image.sh, scripts/debian_base.sh, scripts/image_pipeline.sh).
 # Sets ENGINE (docker where its daemon answers, else podman) and, for podman on hosts that need
 # them, ENGINE_FLAGS (global options) and LIMIT_FLAGS (for build and run):
 # - crun, podman's default runtime, refuses cgroups v1 or hybrid ("cgroups in hybrid mode not
@@ -24,4 +24,6 @@ else
   echo "neither docker (with a running daemon) nor podman is installed" >&2
   exit 2
 fi
+# The image `make image` tags: focus-repro:<the project's version>.
+DEFAULT_TAG=focus-repro:$(sed -nE 's/^version = "(.*)"/\1/p' pyproject.toml | head -n 1)
 engine() { "$ENGINE" "${ENGINE_FLAGS[@]}" "$@"; }
