@@ -108,9 +108,41 @@ def _interrupt_mid_run(results: Path, actions: dict[str, list[str]], timeout: fl
     return done
 
 
-def _our_jobs_left(jobs: set[str]) -> set[str]:
-    listed = subprocess.run(["squeue", "-h", "-o", "%i"], capture_output=True, text=True)
-    return jobs & set(listed.stdout.split())
+def _descendants(pid: int) -> set[int]:
+    """The processes below `pid` now (the sbatch, sacct or squeue calls of an orchestrator)."""
+    parent_of: dict[int, int] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:  # "pid (comm) state ppid ...": comm may hold spaces and parentheses
+            parent_of[int(stat.parent.name)] = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {child for child, parent in parent_of.items() if parent in frontier}
+        found |= frontier
+    return found
+
+
+def _kill_between_calls(process: subprocess.Popen) -> None:
+    """SIGKILL to the orchestrator, then waits for the calls it had under way (an sbatch may
+    be submitting a job it has not logged yet). Stopped first, it starts no call after the
+    list is taken."""
+    process.send_signal(signal.SIGSTOP)
+    calls = _descendants(process.pid)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    deadline = time.monotonic() + 120
+    while any(Path(f"/proc/{pid}").exists() for pid in calls) and time.monotonic() < deadline:
+        time.sleep(0.1)
+
+
+def _queued(run_id: str) -> list[str]:
+    """The SLURM jobs of one Snakemake run still queued or running: the executor names every
+    job it submits after its run ID, logged or not."""
+    listed = subprocess.run(
+        ["squeue", "-h", "-n", run_id, "-o", "%i"], capture_output=True, text=True, check=True
+    )
+    return listed.stdout.split()
 
 
 def _submitted(log: str) -> dict[str, list[str]]:
@@ -159,13 +191,12 @@ def slurm_run(cluster, orchestrator, tmp_path_factory) -> dict:
     ):
         assert process.poll() is None, first.read_text()[-3000:]
         time.sleep(0.2)
-    process.send_signal(signal.SIGKILL)
-    process.wait()
-    orphans = {job for jobs in _submitted(first.read_text()).values() for job in jobs}
+    _kill_between_calls(process)
+    run_id = re.search(r"^SLURM run ID: (\S+)$", first.read_text(), re.M).group(1)
     deadline = time.monotonic() + 600
-    while _our_jobs_left(orphans) and time.monotonic() < deadline:
+    while _queued(run_id) and time.monotonic() < deadline:
         time.sleep(1)
-    assert not _our_jobs_left(orphans), "the killed orchestrator's jobs never ended"
+    assert not _queued(run_id), "the killed orchestrator's jobs never ended"
     command = _command(orchestrator, where)
     unlock = subprocess.run([*command, "--unlock"], cwd=ROOT, env=env, capture_output=True)
     assert unlock.returncode == 0, unlock.stderr[-2000:]
