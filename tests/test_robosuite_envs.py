@@ -135,6 +135,25 @@ def test_fresh_instances_replay_the_same_episode(name):
             env.close()
 
 
+@pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
+def test_building_an_env_compiles_one_mujoco_model(name, monkeypatch):
+    """robosuite compiles each robot's model on its own before the env's, unread; the env
+    skips that compile (`_no_robot_only_models`), which the replay test above shows changes
+    no observation."""
+    import mujoco
+
+    compiled = []
+    compile_xml = mujoco.MjModel.from_xml_string
+
+    def counting(xml: str, *args):
+        compiled.append(len(xml))
+        return compile_xml(xml, *args)
+
+    monkeypatch.setattr(mujoco.MjModel, "from_xml_string", counting)
+    make_env(name).close()
+    assert len(compiled) == 1, compiled
+
+
 @pytest.mark.parametrize("fixture", ["lift_env", "stack_env"])
 def test_resting_cube_rotation_is_measured_exactly(fixture, request):
     """A yaw set between two steps is measured to 1e-4 rad; the cubes then lying still for

@@ -6,8 +6,10 @@ come from `MujocoRenderer`, once per agent step.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import dataclasses
+from collections.abc import Iterator
 from importlib.metadata import version
 from pathlib import Path
 
@@ -27,6 +29,7 @@ quiet_logger("robosuite_logs")
 import mujoco  # noqa: E402
 import robosuite  # noqa: E402
 from robosuite.controllers import load_composite_controller_config  # noqa: E402
+from robosuite.models.robots import RobotModel  # noqa: E402
 from robosuite.utils.transform_utils import mat2quat, quat2axisangle  # noqa: E402
 
 from focus.envs.mujoco_render import MujocoRenderer  # noqa: E402
@@ -34,13 +37,23 @@ from focus.envs.mujoco_render import MujocoRenderer  # noqa: E402
 _ARM = "right"
 
 
-def _release_build_memory(env: robosuite.environments.base.MujocoEnv) -> None:
-    """Frees what building `env` leaves behind and nothing reads again, ~180 MB for Lift:
-    the model robosuite compiles of each robot on its own (and never uses), and the compiler
-    state of the last XML model, which MuJoCo keeps for `mj_saveLastXML` (robosuite calls it
-    only to record demonstrations)."""
-    for robot in env.robots:
-        robot.robot_model.mujoco_model = None
+@contextlib.contextmanager
+def _no_robot_only_models() -> Iterator[None]:
+    """Within it, robosuite compiles no model of each robot on its own: one of the two
+    compiles of an env's build (~1.2 s each for Lift), a model robosuite 1.5.2 never reads
+    (`RobotModel.mujoco_model`; robosuite compiles it first only so that the env's model is
+    MuJoCo's last XML model, which `_release_build_memory` frees anyway)."""
+    original = RobotModel.set_mujoco_model
+    RobotModel.set_mujoco_model = lambda self, mujoco_model=None: None
+    try:
+        yield
+    finally:
+        RobotModel.set_mujoco_model = original
+
+
+def _release_build_memory() -> None:
+    """Frees the compiler state of the last XML model, which MuJoCo keeps for
+    `mj_saveLastXML` (robosuite calls it only to record demonstrations)."""
     (library,) = Path(mujoco.__file__).parent.glob("libmujoco.so.*")  # the one mujoco loaded
     ctypes.CDLL(str(library)).mj_freeLastXML()
 
@@ -52,22 +65,23 @@ class RobosuiteBackend(SimBackend):
         sim = config.sim
         assert isinstance(sim, RobosuiteSim)
         controller = load_composite_controller_config(controller="BASIC", robot="Panda")
-        self._env = robosuite.make(
-            config.task_id,
-            robots="Panda",
-            controller_configs=controller,
-            has_renderer=False,
-            has_offscreen_renderer=False,
-            use_camera_obs=False,
-            reward_shaping=sim.reward_shaping,
-            control_freq=sim.control_freq,
-            horizon=config.episode_steps * config.action_repeat + 1,
-            ignore_done=True,
-            hard_reset=False,
-            seed=sim.model_seed,
-        )
+        with _no_robot_only_models():
+            self._env = robosuite.make(
+                config.task_id,
+                robots="Panda",
+                controller_configs=controller,
+                has_renderer=False,
+                has_offscreen_renderer=False,
+                use_camera_obs=False,
+                reward_shaping=sim.reward_shaping,
+                control_freq=sim.control_freq,
+                horizon=config.episode_steps * config.action_repeat + 1,
+                ignore_done=True,
+                hard_reset=False,
+                seed=sim.model_seed,
+            )
         env = self._env
-        _release_build_memory(env)
+        _release_build_memory()
         self._robot = env.robots[0]
         self._gripper = self._robot.gripper[_ARM]
         self._controller = self._robot.part_controllers[_ARM]
