@@ -6,6 +6,7 @@ exported here, before any test can import it.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import subprocess
@@ -41,8 +42,9 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 # `make test` runs the suite on pytest-xdist workers, each module whole on one worker, handed
 # out in collection order: the longest modules first (measured: the pipeline test alone takes
-# about 4 minutes, the SLURM module, where a cluster runs, its pipeline twice), so that none of
-# them starts last and runs on while the other workers idle.
+# about 5 minutes, the SLURM module, where a cluster runs, 11 for its pipeline through the
+# cluster before it compares it with the pipeline test's), so that none of them starts last
+# and runs on while the other workers idle.
 LONGEST_FIRST = (
     "test_slurm.py",
     "test_workflow.py",
@@ -60,6 +62,43 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 @pytest.fixture(scope="session")
 def ms_asset_root() -> Path:
     return _ASSET_ROOT
+
+
+@pytest.fixture(scope="session")
+def ci_pipeline(tmp_path_factory) -> Path:
+    """config/ci.yaml's whole DAG run locally (`snakemake --cores 2`) once per test session,
+    in a folder of `results/` and `reports/` that the xdist workers share: the first to ask
+    runs it under a file lock, the others wait and find it done. tests/test_workflow.py goes
+    on in it (only code-protocol runs and dry runs; the text protocol's files stay as they
+    are), tests/test_slurm.py compares the cluster's run of the same config with it."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the session's folder, above each worker's own
+    where, done = root / "ci_pipeline", root / "ci_pipeline.done"
+    with (root / "ci_pipeline.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            shutil.rmtree(where, ignore_errors=True)  # a failed attempt's
+            bin_dir = Path(sys.executable).parent
+            result = subprocess.run(
+                [
+                    str(bin_dir / "snakemake"),
+                    "--cores",
+                    "2",
+                    "--configfile",
+                    "config/ci.yaml",
+                    "--config",
+                    f"results={where / 'results'}",
+                    f"reports={where / 'reports'}",
+                ],
+                cwd=Path(__file__).parents[1],
+                env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}"},
+                capture_output=True,
+                text=True,
+            )
+            assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+            done.touch()
+    return where
 
 
 @pytest.fixture(scope="session")

@@ -1,7 +1,8 @@
 """The ci pipeline through a real SLURM cluster and workflow/profiles/slurm, as a cluster user
 runs it (docs/cluster.md): every rule its own SLURM job; a training job requeued and another
 cancelled mid-run, each resuming from its checkpoint; the orchestrator itself killed -9 and
-run again; then the same config run locally, table cell for table cell. Runs wherever a SLURM
+run again; then compared, table cell for table cell, with the same config run locally (the
+session's `ci_pipeline`, which tests/test_workflow.py goes on in). Runs wherever a SLURM
 controller answers (`scripts/local_slurm.sh start`, which .ci/run does); skipped in one line
 otherwise."""
 
@@ -202,42 +203,12 @@ def slurm_run(cluster, orchestrator, tmp_path_factory) -> dict:
     assert unlock.returncode == 0, unlock.stderr[-2000:]
     second = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
     assert second.returncode == 0, second.stdout[-3000:] + second.stderr[-3000:]
+    print(f"ci pipeline through SLURM, with the interruptions: {time.monotonic() - started:.0f} s")
     return {
         "where": where,
         "interrupted": interrupted,
         "logs": [first.read_text(), second.stdout + second.stderr],
-        "seconds": time.monotonic() - started,
     }
-
-
-@pytest.fixture(scope="module")
-def local_run(slurm_run, tmp_path_factory) -> Path:
-    """The same config with Snakemake's local executor, after the cluster's run."""
-    where = tmp_path_factory.mktemp("local")
-    snakemake = Path(sys.executable).parent / "snakemake"
-    started = time.monotonic()
-    result = subprocess.run(
-        [
-            str(snakemake),
-            "--cores",
-            "2",
-            "--configfile",
-            "config/ci.yaml",
-            "--config",
-            f"results={where / 'results'}",
-            f"reports={where / 'reports'}",
-        ],
-        cwd=ROOT,
-        env=_env(Path(sys.executable).parent),
-        capture_output=True,
-        text=True,
-    )
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    print(
-        f"ci pipeline: SLURM {slurm_run['seconds']:.0f} s (with the interruptions), "
-        f"local {time.monotonic() - started:.0f} s"
-    )
-    return where
 
 
 @pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
@@ -272,7 +243,7 @@ def test_every_rule_is_a_slurm_job_that_completed(slurm_run):
 
 
 @pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
-def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, local_run):
+def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, ci_pipeline):
     results = slurm_run["where"] / "results"
     for run in TRAINING:
         sessions = json.loads((results / run / "sessions.json").read_text())["sessions"]
@@ -283,15 +254,15 @@ def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, 
             assert began == [0], (run, began)  # trained once, orchestrator killed or not
         for name in CSVS:  # the interrupted runs' logs equal an uninterrupted run's
             assert (results / run / name).read_text() == (
-                local_run / "results" / run / name
+                ci_pipeline / "results" / run / name
             ).read_text(), (run, name)
 
 
 @pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
-def test_the_slurm_run_reports_the_same_cells_as_a_local_run(slurm_run, local_run):
+def test_the_slurm_run_reports_the_same_cells_as_a_local_run(slurm_run, ci_pipeline):
     for table in ("table1_sparse_found", "table2_exploration"):
         cluster = pd.read_csv(slurm_run["where"] / "reports" / "text" / "data" / f"{table}.csv")
-        local = pd.read_csv(local_run / "reports" / "text" / "data" / f"{table}.csv")
+        local = pd.read_csv(ci_pipeline / "reports" / "text" / "data" / f"{table}.csv")
         pd.testing.assert_frame_equal(cluster, local)
 
 

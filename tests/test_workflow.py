@@ -209,14 +209,15 @@ CODE_RUNS = (("explore",), ("adapt", "push"), ("dense",))  # FOCUS's under `code
 
 
 @pytest.mark.slow
-def test_ci_pipeline_end_to_end(tmp_path):
-    """config/ci.yaml's whole DAG under `text`; then, in the same results, FOCUS's `code`
-    runs of each training stage and the code protocol's probe data: the runs see object
-    positions, and only the code protocol's jobs are planned beside text's finished ones.
-    (Every agent's exploration and Dreamer's adaptation under `code`: tests/test_protocols.py;
-    probe training on code settings: tests/test_probe.py; recon under `code` and a whole
-    offline run under `code` run in no test.)"""
-    results, reports = tmp_path / "results", tmp_path / "reports"
+@pytest.mark.timeout(1200)  # the pipeline, or a wait for another worker's run of it, and more
+def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
+    """config/ci.yaml's whole DAG under `text` (the `ci_pipeline` fixture); then, in the same
+    results, FOCUS's `code` runs of each training stage and the code protocol's probe data:
+    the runs see object positions, and only the code protocol's jobs are planned beside
+    text's finished ones. (Every agent's exploration and Dreamer's adaptation under `code`:
+    tests/test_protocols.py; probe training on code settings: tests/test_probe.py; recon
+    under `code` and a whole offline run under `code` run in no test.)"""
+    results, reports = ci_pipeline / "results", ci_pipeline / "reports"
     where = [
         "--configfile",
         "config/ci.yaml",
@@ -224,7 +225,6 @@ def test_ci_pipeline_end_to_end(tmp_path):
         f"results={results}",
         f"reports={reports}",
     ]
-    _snakemake(*where)
     assert_card(results / "envcheck" / "rs_lift")  # the env check: a card for each protocol
     config = pipeline_config("ci.yaml")
     assert config["protocols"] == ["text"]
