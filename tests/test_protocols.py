@@ -265,7 +265,8 @@ def test_the_offline_path_under_code_needs_a_camera(stack_recording, tmp_path):
     description = yaml.safe_load((copy / "recording.yaml").read_text())
     description["camera_model"] = None
     (copy / "recording.yaml").write_text(yaml.safe_dump(description))
-    (copy / "masks" / "colour").mkdir(parents=True)
+    # The session's recording holds tests/test_offline.py's colour masks if it ran first here
+    (copy / "masks" / "colour").mkdir(parents=True, exist_ok=True)
     (copy / "masks" / "colour" / "masks.json").write_text("{}")
     offline = load_run_config("ci").offline
     with pytest.raises(FocusError, match=r"recording\.yaml needs camera_model and depth: true"):
