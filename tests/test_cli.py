@@ -28,6 +28,17 @@ def test_unknown_env_is_a_clean_error(tmp_path):
     assert not (tmp_path / "card").exists()
 
 
+def test_a_mujoco_gl_that_cannot_render_is_a_one_line_error(tmp_path):
+    result = _focus("check-env", "rs_lift", "--out", str(tmp_path), env={"MUJOCO_GL": "bogus"})
+    assert result.returncode == 1
+    assert result.stderr.strip().splitlines()[-1] == (
+        "focus: error: MUJOCO_GL='bogus': the robosuite envs render with one of "
+        "egl, osmesa, glfw, glx (egl, the default, needs no display)"
+    ), result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    assert not any(tmp_path.iterdir())
+
+
 def test_assets_check_reports_ok_and_missing(tmp_path, capsys):
     assert main(["assets", "check"]) == 0
     assert "ms_banana: ok" in capsys.readouterr().out
