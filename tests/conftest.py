@@ -20,6 +20,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 import ms_assets
+from helpers import snakemake
 
 _ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
 
@@ -79,24 +80,13 @@ def ci_pipeline(tmp_path_factory) -> Path:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not done.exists():
             shutil.rmtree(where, ignore_errors=True)  # a failed attempt's
-            bin_dir = Path(sys.executable).parent
-            result = subprocess.run(
-                [
-                    str(bin_dir / "snakemake"),
-                    "--cores",
-                    "2",
-                    "--configfile",
-                    "config/ci.yaml",
-                    "--config",
-                    f"results={where / 'results'}",
-                    f"reports={where / 'reports'}",
-                ],
-                cwd=Path(__file__).parents[1],
-                env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}"},
-                capture_output=True,
-                text=True,
+            snakemake(
+                "--configfile",
+                "config/ci.yaml",
+                "--config",
+                f"results={where / 'results'}",
+                f"reports={where / 'reports'}",
             )
-            assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
             done.touch()
     return where
 

@@ -167,3 +167,19 @@ def assert_card(folder: Path) -> None:
         assert entry["episodes"]["scripted"]["contact_ours"] > 0
         assert set(entry["area_centres_in_view"]) == {"up", "far", "close", "left", "right"}
     assert set(card["versions"]) in ({"robosuite", "mujoco"}, {"mani_skill", "sapien"})
+
+
+def snakemake(*args: str, check: bool = True, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """The project environment's Snakemake on 2 cores, with its `focus` first on PATH."""
+    bin_dir = Path(sys.executable).parent
+    result = subprocess.run(
+        [str(bin_dir / "snakemake"), "--cores", "2", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env={**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}"},
+        check=False,
+    )
+    if check:
+        assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result

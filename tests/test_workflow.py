@@ -3,17 +3,15 @@ pipeline config end to end with real simulators (tables, figures, report; reruns
 changed)."""
 
 import json
-import os
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
-from helpers import assert_card, pipeline_config
+from helpers import assert_card, pipeline_config, snakemake
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.analysis import published
@@ -22,22 +20,6 @@ from focus.protocols import load_protocol
 from focus.runner.config import load_run_config
 
 ROOT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = Path(sys.executable).parent / "snakemake"
-
-
-def _snakemake(*args, check=True, cwd=ROOT):
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
-    result = subprocess.run(
-        [str(SNAKEMAKE), "--cores", "2", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        env=env,
-        check=False,
-    )
-    if check:
-        assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    return result
 
 
 def _job_counts(output: str) -> dict[str, int]:
@@ -48,7 +30,7 @@ def _job_counts(output: str) -> dict[str, int]:
 
 def test_paper_config_plans_every_job(tmp_path):
     empty = ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]  # no earlier results
-    plan = _snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout
+    plan = snakemake("-n", "--configfile", "config/paper.yaml", *empty).stdout
     counts = _job_counts(plan)
     protocols = 2  # text and code, side by side; the env check is shared
     assert counts == {
@@ -79,8 +61,8 @@ def test_paper_config_plans_every_job(tmp_path):
 def test_control_adds_one_explore_job_per_env_and_seed(pipeline, tmp_path):
     where = ["--configfile", f"config/{pipeline}"]
     where += ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]
-    with_control = _job_counts(_snakemake("-n", *where).stdout)
-    without = _job_counts(_snakemake("-n", *where, "controls=[]").stdout)
+    with_control = _job_counts(snakemake("-n", *where).stdout)
+    without = _job_counts(snakemake("-n", *where, "controls=[]").stdout)
     config = pipeline_config(pipeline)
     assert config["controls"] == [CONTROL]
     protocols = len(config["protocols"])
@@ -103,7 +85,7 @@ def test_control_adds_one_explore_job_per_env_and_seed(pipeline, tmp_path):
     ],
 )
 def test_unknown_agent_names_stop_the_plan_naming_them(override, key, unknown, valid, tmp_path):
-    result = _snakemake("-n", "--config", f"results={tmp_path}/r", override, check=False)
+    result = snakemake("-n", "--config", f"results={tmp_path}/r", override, check=False)
     assert result.returncode != 0
     message = f"config key '{key}': unknown ['{unknown}']; valid: {', '.join(valid)}"
     assert message in result.stdout + result.stderr
@@ -113,7 +95,7 @@ def test_study_config_plans_the_exploration_study(tmp_path):
     """config/study.yaml: rs_lift explored by the four agents and the control, two seeds,
     both protocols; nothing else trains."""
     where = ["--configfile", "config/study.yaml", "--config", f"results={tmp_path}/r"]
-    plan = _snakemake("-n", *where, f"reports={tmp_path}/p").stdout
+    plan = snakemake("-n", *where, f"reports={tmp_path}/p").stdout
     counts = _job_counts(plan)
     assert counts == {
         "envcheck": 1,
@@ -142,7 +124,7 @@ def test_study_config_plans_the_exploration_study(tmp_path):
 
 
 def test_adapt_envs_must_be_explored(tmp_path):
-    result = _snakemake(
+    result = snakemake(
         "-n", "--config", f"results={tmp_path}/r", "adapt={envs: [ms_can]}", check=False
     )
     assert result.returncode != 0
@@ -150,7 +132,7 @@ def test_adapt_envs_must_be_explored(tmp_path):
 
 
 def test_default_config_plans_the_whole_pipeline(tmp_path):
-    result = _snakemake("-n", "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p")
+    result = snakemake("-n", "--config", f"results={tmp_path}/r", f"reports={tmp_path}/p")
     counts = _job_counts(result.stdout)
     assert counts["explore"] == 10 and counts["adapt"] == 8 and counts["dense"] == 4
     assert counts["envcheck"] == 2 and counts["report"] == 1
@@ -162,11 +144,11 @@ def test_schema_violation_names_the_key(tmp_path):
     bad = tmp_path / "bad.yaml"
     text = (ROOT / "config" / "ci.yaml").read_text() + "sedes: [0, 1]\n"
     bad.write_text(text)
-    result = _snakemake("-n", "--configfile", str(bad), check=False)
+    result = snakemake("-n", "--configfile", str(bad), check=False)
     assert result.returncode != 0
     assert "sedes" in result.stdout + result.stderr
     bad.write_text((ROOT / "config" / "ci.yaml").read_text() + "seeds: [-1]\n")
-    result = _snakemake("-n", "--configfile", str(bad), check=False)
+    result = snakemake("-n", "--configfile", str(bad), check=False)
     assert result.returncode != 0 and "seeds" in result.stdout + result.stderr
 
 
@@ -260,7 +242,7 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     assert all(image.startswith("text/figures/") for image in images)
     # Snakemake's HTML report: every figure and table, captioned as REPORT.md captions them.
     html = tmp_path / "report.html"
-    _snakemake("--report", str(html), *where)
+    snakemake("--report", str(html), *where)
     text = html.read_text()
     for name in (
         "exploration_over_time",
@@ -273,7 +255,7 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
         "table2_intervals",
     ):
         assert CAPTIONS[name].split(" ±")[0] in text, name
-    again = _snakemake(*where)
+    again = snakemake(*where)
     assert "Nothing to be done" in again.stdout + again.stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
     # (Snakemake compares content checksums, so a mere touch would not count).
@@ -281,7 +263,7 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     original = agent_file.read_text()
     try:
         agent_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
-        counts = _job_counts(_snakemake("-n", *where).stdout)
+        counts = _job_counts(snakemake("-n", *where).stdout)
     finally:
         agent_file.write_text(original)
     assert counts == {  # Dreamer's runs, and the probe and recon (its model)
@@ -305,7 +287,7 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
 
     code_data = results / "code" / "probe" / "rs_lift" / "data" / "dataset.json"
     targets = [str(focus_run("code", *run) / "summary.json") for run in CODE_RUNS]
-    _snakemake(*targets, str(code_data), *both)
+    snakemake(*targets, str(code_data), *both)
     for protocol, positions in (("text", False), ("code", True)):
         for run in CODE_RUNS:
             run_dir = focus_run(protocol, *run)
@@ -322,7 +304,7 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     assert (
         code_env["metrics"]["contact"] == "per_frame" and code_env["sim"]["cube_half_size"] == 0.025
     )
-    plan = _snakemake("-n", *both).stdout
+    plan = snakemake("-n", *both).stdout
     assert _job_counts(plan) == {  # FOCUS's runs and the probe data are done
         "explore": 2,  # Dreamer and the control
         "adapt": 1,
@@ -343,7 +325,7 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     original = protocol_file.read_text()
     try:
         protocol_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
-        plan = _snakemake("-n", *both).stdout
+        plan = snakemake("-n", *both).stdout
     finally:
         protocol_file.write_text(original)
     assert "protocol=code" in plan and "protocol=text" not in plan
@@ -365,6 +347,6 @@ def test_jobs_run_the_checkout_they_belong_to(tmp_path):
     run = tmp_path / "results" / "text" / "explore" / "rs_lift" / CONTROL / "seed0"
     paths = [f"results={tmp_path / 'results'}", f"reports={tmp_path / 'reports'}"]
     target = str(run / "summary.json")  # the cheapest job: the control simulates only
-    _snakemake(target, "--configfile", "config/ci.yaml", "--config", *paths, cwd=copy)
+    snakemake(target, "--configfile", "config/ci.yaml", "--config", *paths, cwd=copy)
     code = json.loads((run / "summary.json").read_text())["code"]
     assert code == {"package": str(copy / "focus"), "commit": None}
