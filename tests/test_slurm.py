@@ -202,6 +202,7 @@ def slurm_run(cluster, orchestrator, tmp_path_factory) -> dict:
     unlock = subprocess.run([*command, "--unlock"], cwd=ROOT, env=env, capture_output=True)
     assert unlock.returncode == 0, unlock.stderr[-2000:]
     second = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+    (where / "second.log").write_text(second.stdout + second.stderr)  # kept for a post-mortem
     assert second.returncode == 0, second.stdout[-3000:] + second.stderr[-3000:]
     print(f"ci pipeline through SLURM, with the interruptions: {time.monotonic() - started:.0f} s")
     return {
@@ -209,6 +210,14 @@ def slurm_run(cluster, orchestrator, tmp_path_factory) -> dict:
         "interrupted": interrupted,
         "logs": [first.read_text(), second.stdout + second.stderr],
     }
+
+
+def _reason(log: str, output: Path) -> str:
+    """Why a Snakemake log ran the job writing `output` ("" when it did not run it)."""
+    found = re.search(
+        rf"output: [^\n]*{re.escape(str(output))}[^\n]*\n(?:    .*\n)*?    reason: (.*)", log
+    )
+    return found.group(1) if found else ""
 
 
 @pytest.mark.timeout(3000)  # the pipeline twice on a slow 2-core host, beside the suite
@@ -248,10 +257,14 @@ def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, 
     for run in TRAINING:
         sessions = json.loads((results / run / "sessions.json").read_text())["sessions"]
         began = [s["began_at_frame"] for s in sessions]
-        if run in slurm_run["interrupted"]:
-            assert len(began) == 2 and began[0] == 0 < began[1], (run, began)  # resumed
-        else:
-            assert began == [0], (run, began)  # trained once, orchestrator killed or not
+        last = json.loads((results / run / "summary.json").read_text())["frames"]
+        rerun = _reason(slurm_run["logs"][1], results / run / "summary.json")
+        # Trained once, resumed once if interrupted. A job the killed orchestrator submitted
+        # and never saw end may run again once it finished alone (docs/cluster.md): that
+        # session begins at the run's last frame and trains nothing.
+        kept = 2 if run in slurm_run["interrupted"] else 1
+        assert began[0] == 0 and all(0 < b <= last for b in began[1:kept]), (run, began)
+        assert len(began) >= kept and set(began[kept:]) <= {last}, (run, began, rerun)
         for name in CSVS:  # the interrupted runs' logs equal an uninterrupted run's
             assert (results / run / name).read_text() == (
                 ci_pipeline / "results" / run / name
