@@ -26,7 +26,12 @@ def _env_overrides(args: argparse.Namespace, cfg) -> dict:
 def _check_env(args: argparse.Namespace) -> None:
     from focus.envs.check import check_env
 
-    card = check_env(args.env, Path(args.out), seed=args.seed)
+    overrides = {}
+    if args.budget is not None:  # the env as that budget's runs use it
+        from focus.runner.config import load_run_config
+
+        overrides = load_run_config(args.budget).env_overrides
+    card = check_env(args.env, Path(args.out), seed=args.seed, **overrides)
     for protocol, entry in card["protocols"].items():
         seen = entry["area_centres_in_view"]
         inside = ", ".join(a for a, v in seen.items() if v) or "none"
@@ -294,6 +299,9 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("env")
     check.add_argument("--out", required=True, help="directory for card.png and card.json")
     check.add_argument("--seed", type=int, default=0)
+    check.add_argument(
+        "--budget", help="apply config/budgets/<budget>.yaml's env_overrides (default: none)"
+    )
     check.set_defaults(run=_check_env)
 
     assets = sub.add_parser("assets", help="check or download the ManiSkill assets")

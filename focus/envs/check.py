@@ -138,6 +138,7 @@ def check_env(name: str, out: Path, seed: int = 0, **overrides: Any) -> dict[str
             "simulator": first.config.simulator,
             "objects": first.object_names,
             "tasks": first.tasks,
+            "overrides": overrides,
             "protocols": cards,
             "versions": first.backend.versions(),
             "code": provenance.code(),
