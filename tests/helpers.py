@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -183,3 +184,18 @@ def snakemake(*args: str, check: bool = True, cwd: Path = ROOT) -> subprocess.Co
     if check:
         assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return result
+
+
+def checkout_copy(dest: Path) -> Path:
+    """A copy of the checkout's tracked files in `dest`, their times kept (so Snakemake plans
+    the same there). Tests edit inputs in a copy: an edit in the checkout, even undone, gives
+    the file a new time while other workers' pipelines read it, and Snakemake reruns a job
+    whose input is newer than its output where it has no checksum to compare (one it did
+    not see finish, as after an orchestrator's crash)."""
+    tracked = subprocess.run(
+        ["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True
+    ).stdout.split()
+    for name in tracked:
+        (dest / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, dest / name)
+    return dest

@@ -257,14 +257,11 @@ def test_requeued_and_cancelled_runs_resume_and_nothing_trains_twice(slurm_run, 
     for run in TRAINING:
         sessions = json.loads((results / run / "sessions.json").read_text())["sessions"]
         began = [s["began_at_frame"] for s in sessions]
-        last = json.loads((results / run / "summary.json").read_text())["frames"]
-        rerun = _reason(slurm_run["logs"][1], results / run / "summary.json")
-        # Trained once, resumed once if interrupted. A job the killed orchestrator submitted
-        # and never saw end may run again once it finished alone (docs/cluster.md): that
-        # session begins at the run's last frame and trains nothing.
-        kept = 2 if run in slurm_run["interrupted"] else 1
-        assert began[0] == 0 and all(0 < b <= last for b in began[1:kept]), (run, began)
-        assert len(began) >= kept and set(began[kept:]) <= {last}, (run, began, rerun)
+        rerun = _reason(slurm_run["logs"][1], results / run / "summary.json")  # why, if so
+        if run in slurm_run["interrupted"]:
+            assert len(began) == 2 and began[0] == 0 < began[1], (run, began, rerun)  # resumed
+        else:
+            assert began == [0], (run, began, rerun)  # trained once, orchestrator killed or not
         for name in CSVS:  # the interrupted runs' logs equal an uninterrupted run's
             assert (results / run / name).read_text() == (
                 ci_pipeline / "results" / run / name

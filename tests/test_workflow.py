@@ -5,13 +5,12 @@ changed)."""
 import json
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
-from helpers import assert_card, pipeline_config, snakemake
+from helpers import assert_card, checkout_copy, pipeline_config, snakemake
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.analysis import published
@@ -258,14 +257,12 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     again = snakemake(*where)
     assert "Nothing to be done" in again.stdout + again.stderr
     # Changing one agent's config reruns only that agent's runs and what depends on them
-    # (Snakemake compares content checksums, so a mere touch would not count).
-    agent_file = ROOT / "config" / "agents" / "dreamer.yaml"
-    original = agent_file.read_text()
-    try:
-        agent_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
-        counts = _job_counts(snakemake("-n", *where).stdout)
-    finally:
-        agent_file.write_text(original)
+    # (planned in a copy of the checkout: the other workers' pipelines read this one's).
+    copy = checkout_copy(tmp_path / "checkout")
+    agent_file = copy / "config" / "agents" / "dreamer.yaml"
+    agent_file.write_text(agent_file.read_text() + "# changed by test_ci_pipeline_end_to_end\n")
+    counts = _job_counts(snakemake("-n", *where, cwd=copy).stdout)
+    shutil.copy2(ROOT / "config" / "agents" / "dreamer.yaml", agent_file)  # content and time
     assert counts == {  # Dreamer's runs, and the probe and recon (its model)
         "explore": 1,
         "adapt": 1,
@@ -321,13 +318,11 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     assert "protocol=text" not in plan
     # Changing the code protocol reruns its jobs only: the text protocol's run directories
     # are its own, and none of them is planned.
-    protocol_file = ROOT / "config" / "protocols" / "code.yaml"
-    original = protocol_file.read_text()
-    try:
-        protocol_file.write_text(original + "# changed by test_ci_pipeline_end_to_end\n")
-        plan = snakemake("-n", *both).stdout
-    finally:
-        protocol_file.write_text(original)
+    protocol_file = copy / "config" / "protocols" / "code.yaml"
+    protocol_file.write_text(
+        protocol_file.read_text() + "# changed by test_ci_pipeline_end_to_end\n"
+    )
+    plan = snakemake("-n", *both, cwd=copy).stdout
     assert "protocol=code" in plan and "protocol=text" not in plan
     assert _job_counts(plan)["explore"] == 3  # FOCUS's code run is stale now
 
@@ -337,13 +332,7 @@ def test_jobs_run_the_checkout_they_belong_to(tmp_path):
     """A job imports the `focus` of the workflow's own checkout, not whichever copy is
     installed (in the container, the image's): here a copy of the repository, run with the
     environment whose editable install points at this one."""
-    copy = tmp_path / "checkout"
-    tracked = subprocess.run(
-        ["git", "ls-files"], capture_output=True, text=True, cwd=ROOT, check=True
-    ).stdout.split()
-    for name in tracked:
-        (copy / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(ROOT / name, copy / name)
+    copy = checkout_copy(tmp_path / "checkout")
     run = tmp_path / "results" / "text" / "explore" / "rs_lift" / CONTROL / "seed0"
     paths = [f"results={tmp_path / 'results'}", f"reports={tmp_path / 'reports'}"]
     target = str(run / "summary.json")  # the cheapest job: the control simulates only
