@@ -12,6 +12,7 @@ import pytest
 import yaml
 from helpers import assert_card, checkout_copy, pipeline_config, snakemake
 
+from benchmarks.first_contact import stage_seconds
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.analysis import published
 from focus.analysis.captions import CAPTIONS
@@ -207,6 +208,21 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
         f"reports={reports}",
     ]
     assert_card(results / "envcheck" / "rs_lift")  # the env check: a card for each protocol
+    # Every job's Snakemake benchmark, grouped as benchmarks/first_contact.py profiles them
+    stages = stage_seconds(results / "benchmarks")
+    assert {name: entry["jobs"] for name, entry in stages.items()} == {
+        "envcheck": 1,
+        "explore": 3,
+        "dense": 2,
+        "adapt": 2,
+        "probe": 2,  # its data and its training
+        "recon": 1,
+        "aggregate": 1,
+        "figures": 1,
+        "report": 1,
+    }
+    assert all(entry["wall"] > 0 for entry in stages.values())
+    assert all(stages[stage]["cpu"] > 0 for stage in ("explore", "dense", "adapt"))
     config = pipeline_config("ci.yaml")
     assert config["protocols"] == ["text"]
     report = (reports / "REPORT.md").read_text()

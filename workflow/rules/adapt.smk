@@ -16,6 +16,8 @@ rule adapt:
         torch_threads=TORCH_THREADS,
     log:
         f"{RESULTS}/logs/{{protocol}}/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{protocol}}/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.tsv"
     threads: train_threads
     resources:
         gpu=TRAIN["gpus"],

@@ -49,5 +49,7 @@ rule aggregate:
         reports=lambda wildcards, output: Path(output[0]).parents[2],  # reports/<protocol>/x/
     log:
         f"{RESULTS}/logs/aggregate.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/aggregate.tsv"
     shell:
         "focus aggregate --results {params.results} --config {input.scope} --out {params.reports} > {log} 2>&1"

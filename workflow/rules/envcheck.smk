@@ -12,6 +12,8 @@ rule envcheck:
         budget=BUDGET,
     log:
         f"{RESULTS}/logs/envcheck/{{env}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/envcheck/{{env}}.tsv"
     threads: LIGHT["threads"]
     resources:
         mem_mb=LIGHT["mem_mb"],

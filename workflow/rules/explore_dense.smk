@@ -24,6 +24,8 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             torch_threads=TORCH_THREADS,
         log:
             f"{RESULTS}/logs/{{protocol}}/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/{{protocol}}/{stage}/{{env}}_{{agent}}_seed{{seed}}.tsv"
         threads: train_threads
         resources:
             gpu=lambda wildcards: 0 if wildcards.agent in CONTROL_NAMES else TRAIN["gpus"],

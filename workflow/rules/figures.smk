@@ -67,5 +67,7 @@ rule figures:
         reports=lambda wildcards, output: Path(output[0]).parents[2],  # reports/<protocol>/x/
     log:
         f"{RESULTS}/logs/figures.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/figures.tsv"
     shell:
         "focus figures --results {params.results} --config {input.scope} --out {params.reports} > {log} 2>&1"

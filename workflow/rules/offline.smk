@@ -17,6 +17,8 @@ rule offline_record:
         budget=BUDGET,
     log:
         f"{RESULTS}/logs/offline/record_{{env}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/offline/record_{{env}}.tsv"
     threads: LIGHT["threads"]
     resources:
         mem_mb=LIGHT["mem_mb"],
@@ -41,6 +43,8 @@ if OFFLINE:
             source=OFFLINE["source"],
         log:
             f"{RESULTS}/logs/offline/segment_{OFFLINE['source']}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/offline/segment_{OFFLINE['source']}.tsv"
         threads: ONE_PROCESS
         resources:
             gpu=TRAIN["gpus"] if OFFLINE["source"] == "sam2" else 0,
@@ -68,6 +72,8 @@ if OFFLINE:
             source=OFFLINE["source"],
         log:
             f"{RESULTS}/logs/{{protocol}}/offline/offline_{OFFLINE['source']}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/{{protocol}}/offline/offline_{OFFLINE['source']}.tsv"
         threads: ONE_PROCESS
         resources:
             gpu=TRAIN["gpus"],

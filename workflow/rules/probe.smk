@@ -13,6 +13,8 @@ rule probe_data:
         budget=BUDGET,
     log:
         f"{RESULTS}/logs/{{protocol}}/probe/{{env}}_data.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{protocol}}/probe/{{env}}_data.tsv"
     threads: LIGHT["threads"]
     resources:
         mem_mb=LIGHT["mem_mb"],
@@ -41,6 +43,8 @@ rule probe:
         budget=BUDGET,
     log:
         f"{RESULTS}/logs/{{protocol}}/probe/{{env}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{protocol}}/probe/{{env}}.tsv"
     threads: ONE_PROCESS
     resources:
         gpu=TRAIN["gpus"],

@@ -14,6 +14,8 @@ rule recon:
         dreamer_run=lambda wildcards, input: input.dreamer.rsplit("/", 1)[0],
     log:
         f"{RESULTS}/logs/{{protocol}}/recon/{{env}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/{{protocol}}/recon/{{env}}.tsv"
     threads: LIGHT["threads"]
     resources:
         mem_mb=LIGHT["mem_mb"],

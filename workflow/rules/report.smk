@@ -12,5 +12,7 @@ rule report:
         reports=lambda wildcards, output: os.path.dirname(output[0]),
     log:
         f"{RESULTS}/logs/report.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report.tsv"
     shell:
         "focus report --results {params.results} --config {input.scope} --out {params.reports} > {log} 2>&1"
