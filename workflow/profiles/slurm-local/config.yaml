@@ -13,3 +13,7 @@ default-resources:
 max-threads: 2
 # The SLURM controller's own polls, not a shared filesystem's delay: outputs are local.
 latency-wait: 5
+# The first status check 5 s after a submission, not the executor's 40 s (its interval then
+# grows by 10 s per check that finds nothing finished, and starts over when one does): here
+# jobs take seconds and the controller is this machine.
+slurm-init-seconds-before-status-checks: 5
