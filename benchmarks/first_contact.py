@@ -7,7 +7,8 @@ jobs' Snakemake benchmarks (`results/benchmarks/`). Prints figures; asserts noth
     .venv/bin/python benchmarks/first_contact.py --skip test    # setup and reproduce
 
 `make test` runs the SLURM tests only where a controller answers (tests/test_slurm.py); the
-output says whether one did. Standard library only.
+output says whether one did. A command's CPU seconds are those of its own process tree, so
+not those of the SLURM jobs it submits (slurmd runs them). Standard library only.
 """
 
 from __future__ import annotations
