@@ -8,7 +8,7 @@ jobs' Snakemake benchmarks (`results/benchmarks/`). Prints figures; asserts noth
 
 `make test` runs the SLURM tests only where a controller answers (tests/test_slurm.py); the
 output says whether one did. A command's CPU seconds are those of its own process tree, so
-not those of the SLURM jobs it submits (slurmd runs them). Standard library only.
+not those of the SLURM jobs it submits (slurmd runs them).
 """
 
 from __future__ import annotations
@@ -26,10 +26,10 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from focus.protocols import protocols
+
 SOURCE = Path(__file__).resolve().parents[1]
 STEPS = ("setup", "test", "reproduce")
-# Benchmark folders that are stages of their own one level down (<protocol>/<stage>/...).
-PROTOCOLS = ("text", "code")
 
 
 def _host() -> str:
@@ -65,7 +65,7 @@ def _stage(path: Path) -> str:
     """A benchmark file's stage: its folder below the protocol, else its folder, else its
     name (aggregate, figures, report)."""
     parts = path.parts
-    if parts[0] in PROTOCOLS and len(parts) > 2:
+    if parts[0] in protocols() and len(parts) > 2:  # <protocol>/<stage>/<job>.tsv
         return parts[1]
     return parts[0] if len(parts) > 1 else path.stem
 
