@@ -20,10 +20,11 @@ else
     ENVS=(rs_lift rs_stack); EPISODES=42
     RESULTS=results/long/$PROTOCOL/probe
 fi
+# probe.updates is in the recipe because config validation holds eval_every <= updates for
+# probe-data too; the dataset does not depend on it.
 RECIPE=(--protocol "$PROTOCOL" --seed 0 --set probe.train_episodes=$EPISODES
-    --set probe.eval_every=500)
-RUN=(--set probe.updates="$UPDATES" --set probe.checkpoint_every=500
-    --set probe.scored_train_episodes=14)
+    --set probe.updates="$UPDATES" --set probe.eval_every=500)
+RUN=(--set probe.checkpoint_every=500 --set probe.scored_train_episodes=14)
 mkdir -p "$RESULTS"
 pids=()
 for env in "${ENVS[@]}"; do
