@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/evidence/: the world-model probe of rs_lift and rs_stack at the scale of
-# issue 10's search (the `quick` budget's data and `small` models, 42 training episodes, 5000
-# updates), both envs side by side, one thread each. About 1 h 10 min on 2 CPU cores.
+# issue 10's search (the `quick` budget's probe settings and `small` models, 42 training and 14
+# held-out episodes, 5000 updates), both envs side by side, one thread each. About 1 h 10 min on 2 CPU cores.
 # PROTOCOL=code (config/protocols/) writes docs/evidence/code/ from results/evidence/code.
 # SEED=k (data and models; default 0) writes docs/evidence/seeds/<protocol>_seed<k>/ and
 # compares it with seed 0 at UPDATES (default 5000; a multiple of 500, the evaluations' step,
@@ -35,7 +35,7 @@ if [ "$SEED" -ne 0 ] && [ ! -f "results/evidence/$PROTOCOL/probe/rs_stack/probe.
 fi
 mkdir -p "$RESULTS"
 SEARCH=(--protocol "$PROTOCOL" --seed "$SEED" --set probe.train_episodes=42
-    --set probe.updates="$UPDATES" --set probe.eval_every=500)
+    --set probe.heldout_episodes=14 --set probe.updates="$UPDATES" --set probe.eval_every=500)
 pids=()
 for env in rs_lift rs_stack; do
     (

@@ -2,10 +2,11 @@
 # Issue 37: the probe's learning curve past 5000 updates. FOCUS's and Dreamer's world models
 # under PROTOCOL (default code: the reading the reference harness checked against the
 # authors' models, docs/evidence/reference/), the probe evidence's recipe (the `quick`
-# budget's data, 42 training episodes, `small` models, seed 0) to UPDATES (default 20000),
-# scored every 500 updates on the held-out episodes and on 14 training episodes' moved frames
-# (split `train_moved`), checkpointed every 500: rerun the script to resume. CONTROL=1 runs
-# the data control instead: rs_stack with 4x the training episodes (168) to 10000 updates.
+# budget's probe settings, 42 training and 14 held-out episodes, `small` models, seed 0) to
+# UPDATES (default 20000), scored every 500 updates on the held-out episodes and on 14
+# training episodes' moved frames (split `train_moved`), checkpointed every 500: rerun the
+# script to resume. CONTROL=1 runs the data control instead: rs_stack with 4x the training
+# episodes (168) to 10000 updates.
 # The probe data of scripts/probe_evidence.sh is reused where it is there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,7 +24,7 @@ fi
 # probe.updates is in the recipe because config validation holds eval_every <= updates for
 # probe-data too; the dataset does not depend on it.
 RECIPE=(--protocol "$PROTOCOL" --seed 0 --set probe.train_episodes=$EPISODES
-    --set probe.updates="$UPDATES" --set probe.eval_every=500)
+    --set probe.heldout_episodes=14 --set probe.updates="$UPDATES" --set probe.eval_every=500)
 RUN=(--set probe.checkpoint_every=500 --set probe.scored_train_episodes=14)
 mkdir -p "$RESULTS"
 pids=()
