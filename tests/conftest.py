@@ -13,6 +13,7 @@ import subprocess
 import sys
 import tempfile
 import venv
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -65,30 +66,44 @@ def ms_asset_root() -> Path:
     return _ASSET_ROOT
 
 
-@pytest.fixture(scope="session")
-def ci_pipeline(tmp_path_factory) -> Path:
-    """config/ci.yaml's whole DAG run locally (`snakemake --cores 2`) once per test session,
-    in a folder of `results/` and `reports/` that the xdist workers share: the first to ask
-    runs it under a file lock, the others wait and find it done. tests/test_workflow.py goes
-    on in it (only code-protocol runs and dry runs; the text protocol's files stay as they
-    are), tests/test_slurm.py compares the cluster's run of the same config with it."""
+def _once_per_session(tmp_path_factory, name: str, make: Callable[[Path], str | None]) -> Path:
+    """`make(folder)` once per test session, in a folder the xdist workers share: the first
+    to ask runs it under a file lock, the others wait and find it done. `make` returns None,
+    or why the tests needing it skip (said once, remembered for the other workers)."""
     root = tmp_path_factory.getbasetemp()
     if os.environ.get("PYTEST_XDIST_WORKER"):
         root = root.parent  # the session's folder, above each worker's own
-    where, done = root / "ci_pipeline", root / "ci_pipeline.done"
-    with (root / "ci_pipeline.lock").open("w") as lock:
+    where, done = root / name, root / f"{name}.done"
+    with (root / f"{name}.lock").open("w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not done.exists():
             shutil.rmtree(where, ignore_errors=True)  # a failed attempt's
-            snakemake(
-                "--configfile",
-                "config/ci.yaml",
-                "--config",
-                f"results={where / 'results'}",
-                f"reports={where / 'reports'}",
-            )
-            done.touch()
+            where.mkdir()
+            done.write_text(make(where) or "")
+    reason = done.read_text()
+    if reason:
+        print(reason)
+        pytest.skip(reason)
     return where
+
+
+@pytest.fixture(scope="session")
+def ci_pipeline(tmp_path_factory) -> Path:
+    """config/ci.yaml's whole DAG run locally (`snakemake --cores 2`) once per test session.
+    tests/test_workflow.py goes on in it (only code-protocol runs and dry runs; the text
+    protocol's files stay as they are), tests/test_slurm.py compares the cluster's run of the
+    same config with it."""
+
+    def run(where: Path) -> None:
+        snakemake(
+            "--configfile",
+            "config/ci.yaml",
+            "--config",
+            f"results={where / 'results'}",
+            f"reports={where / 'reports'}",
+        )
+
+    return _once_per_session(tmp_path_factory, "ci_pipeline", run)
 
 
 @pytest.fixture(scope="session")
@@ -103,21 +118,23 @@ def stack_recording(tmp_path_factory) -> Path:
     return out
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def orchestrator(tmp_path_factory) -> Path:
     """Snakemake + the SLURM executor plugin from requirements/orchestrator.txt, in their own
-    environment (the plugin needs numpy >= 2; the project needs numpy < 2)."""
-    where = tmp_path_factory.mktemp("orchestrator")
-    venv.create(where, with_pip=True)
-    pip = [str(where / "bin" / "python"), "-m", "pip", "install", "-q"]
-    result = subprocess.run(
-        [*pip, "-r", str(Path(__file__).parents[1] / "requirements" / "orchestrator.txt")],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    if result.returncode != 0:
-        reason = f"cannot install the orchestrator environment: {result.stderr[-500:]}"
-        print(reason)
-        pytest.skip(reason)
-    return where / "bin"
+    environment (the plugin needs numpy >= 2; the project needs numpy < 2), built once per
+    test session for tests/test_container.py and tests/test_slurm.py."""
+
+    def install(where: Path) -> str | None:
+        venv.create(where, with_pip=True)
+        pip = [str(where / "bin" / "python"), "-m", "pip", "install", "-q"]
+        result = subprocess.run(
+            [*pip, "-r", str(Path(__file__).parents[1] / "requirements" / "orchestrator.txt")],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if result.returncode != 0:
+            return f"cannot install the orchestrator environment: {result.stderr[-500:]}"
+        return None
+
+    return _once_per_session(tmp_path_factory, "orchestrator", install) / "bin"

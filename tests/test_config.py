@@ -192,5 +192,5 @@ def test_a_training_job_declares_the_cores_it_keeps_busy():
     assert fewer.job_cores(learns=True) == 14
     serial = load_run_config("quick", {"envs": {"num": 1, "overlap": False, "eval_workers": 0}})
     assert (serial.job_cores(learns=True), serial.job_cores(learns=False)) == (1, 1)
-    lockstep = load_run_config("ci", {"envs": {"overlap": False}})  # 2 workers, no threads
+    lockstep = load_run_config("ci", {"envs": {"num": 2}})  # 2 workers, no threads
     assert lockstep.job_cores(learns=True) == 3

@@ -88,7 +88,17 @@ def test_adapt_continues_every_agent(explored, agent, tmp_path):
 def test_adapt_acts_with_the_explored_weights_from_its_first_step(explored, tmp_path):
     """With overlap the loop acts with a copy of the policy networks: an adapt run's copy
     holds the explored agent's weights before its first step, not the fresh agent's."""
-    spec = RunSpec("adapt", "rs_lift", "focus", 0, tmp_path, "ci", source=explored["focus"])
+    overlap = {"envs": {"num": 2, "overlap": True}}
+    spec = RunSpec(
+        "adapt",
+        "rs_lift",
+        "focus",
+        0,
+        tmp_path,
+        "ci",
+        source=explored["focus"],
+        run_overrides=overlap,
+    )
     run = Run(spec)
     envs = LocalEnvs([make_env("rs_lift", **run.cfg.env_overrides)])
     try:
@@ -223,6 +233,7 @@ def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
         "checkpoint_every": 40,
         "milestones": [80, 200],
         "env_overrides": {"episode_steps": 5},
+        "envs": {"num": 2, "overlap": True},
     }
     summary = run_stage(
         RunSpec(
@@ -263,17 +274,18 @@ def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
 
 
 def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(tmp_path):
-    """The ci budget's FOCUS run (E = 2) with its evaluations on a worker of their own
-    (learner, evaluator and checkpoint writer on threads), killed -9 inside its last
+    """The ci budget's FOCUS run with E = 2, overlap and its evaluations on a worker of their
+    own (learner, evaluator and checkpoint writer on threads), killed -9 inside its last
     checkpoint write: the checkpoint it resumes from (200 frames) holds the evaluation
     started at its frame; the rerun evaluates it again, and every row of every CSV equals
     those of an uninterrupted run of the same seed."""
     whole = tmp_path / "whole"
     spec = RunSpec("explore", "rs_lift", "focus", 0, whole, "ci")
-    run_stage(replace(spec, run_overrides={"envs": {"eval_workers": 1}}))
+    run_stage(replace(spec, run_overrides={"envs": {"num": 2, "overlap": True, "eval_workers": 1}}))
     run_dir = tmp_path / "run"
     arguments = ["explore", "--env", "rs_lift", "--agent", "focus", "--budget", "ci"]
-    arguments += ["--run-dir", str(run_dir), "--set", "envs.eval_workers=1"]
+    arguments += ["--run-dir", str(run_dir), "--set", "envs.num=2", "--set", "envs.overlap=true"]
+    arguments += ["--set", "envs.eval_workers=1"]
     assert _run(arguments, kill_at=("last.pt", 3)) == -signal.SIGKILL
     resumed_from = checkpoint.load_latest(run_dir / "checkpoints")
     assert resumed_from["counters"]["frames"] == 200
@@ -327,6 +339,7 @@ def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path
     run_dir = tmp_path / "run"
     arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--budget", "ci"]
     arguments += ["--run-dir", str(run_dir), "--set", "explore.frames=400"]
+    arguments += ["--set", "envs.num=2", "--set", "envs.overlap=true"]
     stderr = tmp_path / "stderr.txt"
 
     def start(kill_at: tuple[str, int] | None = None) -> subprocess.Popen:

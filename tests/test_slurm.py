@@ -36,8 +36,6 @@ TRAINING = [
 ]
 CSVS = ("episodes.csv", "eval.csv", "train.csv")
 
-pytestmark = pytest.mark.slow
-
 
 def _no_cluster() -> str | None:
     """Why no SLURM cluster can take jobs here, or None."""
@@ -50,12 +48,10 @@ def _no_cluster() -> str | None:
     return None
 
 
-@pytest.fixture(scope="module")
-def cluster() -> None:
-    reason = _no_cluster()
-    if reason:
-        print(reason)
-        pytest.skip(reason)
+# Decided at collection, not in a fixture: a skip raised while fixtures are set up comes after
+# the session-scoped ones, and `ci_pipeline` would run (or be waited for) for nothing.
+NO_CLUSTER = _no_cluster()
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(NO_CLUSTER is not None, reason=str(NO_CLUSTER))]
 
 
 def _env(orchestrator: Path) -> dict[str, str]:
@@ -166,7 +162,7 @@ def _states(jobs: list[str]) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def slurm_run(cluster, orchestrator, tmp_path_factory) -> dict:
+def slurm_run(orchestrator, tmp_path_factory) -> dict:
     """The ci pipeline submitted through the SLURM profile. Mid-run, explore FOCUS is requeued
     (`scontrol requeue`) and explore Dreamer cancelled (`scancel`: the profile's retry
     resubmits it); then, while jobs run, Snakemake is killed -9. Its jobs finish on their own;
@@ -277,7 +273,7 @@ def test_the_slurm_run_reports_the_same_cells_as_a_local_run(slurm_run, ci_pipel
 
 
 def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
-    cluster, orchestrator, tmp_path
+    orchestrator, tmp_path
 ):
     """sbatch refuses a job larger than the partition (EnforcePartLimits) and Snakemake's log
     gives sbatch's reason; a job that fails (its run directory held by another process) is

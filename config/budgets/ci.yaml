@@ -14,8 +14,10 @@ log_every: 1
 replay_capacity: 10000
 keep_replay: true
 adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
-envs: {num: 2, overlap: true, eval_workers: 0}   # two worker processes; rounds of 2 episodes (100 frames);
-# evaluations between rounds, on them (a worker of their own would cost each run a build)
+# The serial loop, the env in the run's own process: a worker pool costs each run a process
+# start and an env build per worker. The pool and overlap tests (tests/test_runtime.py,
+# tests/test_pool.py) set `envs` themselves.
+envs: {num: 1, overlap: false, eval_workers: 0}
 env_overrides: {episode_steps: 25}
 probe: {preset: small, train_episodes: 3, heldout_episodes: 2, episode_steps: 16,
         action_noise: 0.2, updates: 6, eval_every: 3, context: 4,
