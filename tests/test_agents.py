@@ -62,15 +62,18 @@ def test_update_and_policy_shapes(name, objects):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["focus", "dreamer"])  # P2E and APT use Dreamer's model
-def test_100_world_model_updates_reduce_its_loss(name):
-    """On one fixed batch (small preset), measured: FOCUS's loss falls to 0.22 of its first
-    value after 100 steps (mask loss 934 of a uniform 4499), Dreamer's to 0.12."""
+@pytest.mark.parametrize(("name", "steps"), [("focus", 80), ("dreamer", 50)])  # P2E, APT: Dreamer's
+def test_world_model_updates_reduce_its_loss(name, steps):
+    """On one fixed batch (small preset), measured (2026-12-23, AMD EPYC): FOCUS's loss is
+    0.90 / 0.44 / 0.28 of its first value after 40 / 60 / 80 steps (mask loss 0.27 of a
+    uniform one at 80), Dreamer's 0.50 / 0.24 after 30 / 50. Each runs 20 steps past where it
+    first falls below the bound, so that another CPU's rounding moving the fall does not fail
+    it."""
     agent = _agent(name, objects=2)
     cfg = agent.cfg
     data = agent.batch_tensors(batch(cfg.batch_size, cfg.batch_length, 2))
     first = agent.train_world_model(data)[1]
-    for _ in range(98):
+    for _ in range(steps - 2):
         agent.train_world_model(data)
     last = agent.train_world_model(data)[1]
     assert last["model_loss"] < 0.6 * first["model_loss"], (first, last)

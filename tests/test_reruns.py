@@ -160,16 +160,16 @@ def test_kill_inside_every_write_then_a_clean_rerun(tmp_path):
 
 @pytest.mark.slow
 def test_an_edit_retrains_exactly_the_runs_it_changes(tmp_path):
-    """In a copy of the checkout: a random-control run and a short Dreamer run; an edit of
-    Dreamer's config retrains only the Dreamer run, an edit of the training code retrains the
-    control, an edit of the analysis code retrains nothing; old contents are moved aside."""
+    """In a copy of the checkout: a short random-control run and a short Dreamer run; an edit
+    of Dreamer's config retrains only the Dreamer run, an edit of the training code retrains
+    the control, an edit of the analysis code retrains nothing; old contents are moved aside."""
     copy = tmp_path / "checkout"
     for part in ("focus", "config"):
         shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
     control, dreamer = tmp_path / "control", tmp_path / "dreamer"
     short = ["--set", "explore.frames=100"]
     runs = {
-        control: [*EXPLORE, "--agent", "random", "--run-dir", str(control)],
+        control: [*EXPLORE, "--agent", "random", *short, "--run-dir", str(control)],
         dreamer: [*EXPLORE, "--agent", "dreamer", *short, "--run-dir", str(dreamer)],
     }
 
