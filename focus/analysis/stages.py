@@ -107,10 +107,10 @@ def _aggregate(results: Path, scope: Scope, out: Path, protocol: str) -> None:
         f"{CAPTIONS['table2']} Budget {scope.budget}, protocol {protocol}.",
         notes,
     )
-    _intervals(metrics, scope, out, protocol, notes)
+    write_intervals(metrics, scope, out, protocol, notes)
 
 
-def _intervals(
+def write_intervals(
     metrics: pd.DataFrame, scope: Scope, out: Path, protocol: str, notes: list[str]
 ) -> None:
     """The interval estimates of the runs' Table 2 metrics (focus.analysis.intervals): each
