@@ -1,13 +1,13 @@
-# Default pipeline config, at the `quick` budget: the whole pipeline on a laptop CPU (31 min
-# on 2 cores), on the envs that need no downloaded assets, with the `small` agents. NOT the
-# paper's scale.
+# Default pipeline config, at the `quick` budget: the whole pipeline on a laptop CPU (about 7
+# min on 2 cores, docs/pipeline.md), on the envs that need no downloaded assets, with the
+# `small` agents. NOT the paper's scale.
 # The base of the overlays config/ci.yaml and config/paper.yaml (`--configfile`).
 budget: quick                  # run settings: config/budgets/quick.yaml
 # Which readings of the paper run, side by side (config/protocols/<name>.yaml; docs/fidelity.md):
 # text (the paper's text) and code (the authors' public code). Results: results/<protocol>/.
 protocols: [text]
 scale: >-
-  QUICK SCALE: a few thousand frames per run, one seed, small agents, robosuite envs only.
+  QUICK SCALE: a few hundred frames per run, one seed, small agents, robosuite envs only.
   It exercises every stage of the paper's protocol; its numbers are not comparable to the
   paper's (2M-frame exploration, 3 seeds, paper-size agents).
 envs: [rs_lift, rs_stack]
