@@ -115,10 +115,13 @@ def _frames_of(path: Path) -> int:
 @pytest.mark.slow
 def test_kill_inside_every_write_then_a_clean_rerun(tmp_path):
     """The random control (ci: 6 episodes of 50 frames, checkpoints at 100, 200 and 300
-    frames, milestone 200, evaluations at 200 and at the end) killed inside each kind of
-    write in turn; the final rerun has consecutive, unduplicated rows and no stray file."""
+    frames, milestone 200, evaluations at 200 and at the end; through the env pool with
+    overlap, so that its checkpoints are written by the writer thread) killed inside each
+    kind of write in turn; the final rerun has consecutive, unduplicated rows and no stray
+    file."""
     run_dir = tmp_path / "run"
-    args = [*EXPLORE, "--agent", "random", "--run-dir", str(run_dir)]
+    pool = ["--set", "envs.num=2", "--set", "envs.overlap=true"]
+    args = [*EXPLORE, "--agent", "random", *pool, "--run-dir", str(run_dir)]
     folder = run_dir / "checkpoints"
 
     killed = focus_process(args, kill_at=("frames_000000200.pt", 1))  # the milestone copy

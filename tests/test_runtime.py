@@ -47,13 +47,19 @@ def _check_run_dir(run_dir: Path, frames: int) -> dict:
     return summary
 
 
+# The env pool with overlap (learner thread, acting copy), where the ci budget runs the serial
+# loop: every agent explores through it once here.
+POOL = {"envs": {"num": 2, "overlap": True}}
+
+
 @pytest.fixture(scope="module")
 def explored(tmp_path_factory):
+    """Each agent's ci exploration run, through the pool with overlap (POOL)."""
     root = tmp_path_factory.mktemp("runs")
     dirs = {}
     for agent in AGENTS:
         run_dir = root / f"explore_{agent}"
-        run_stage(RunSpec("explore", "rs_lift", agent, 0, run_dir, "ci"))
+        run_stage(RunSpec("explore", "rs_lift", agent, 0, run_dir, "ci", run_overrides=POOL))
         dirs[agent] = run_dir
     return dirs
 
@@ -88,16 +94,8 @@ def test_adapt_continues_every_agent(explored, agent, tmp_path):
 def test_adapt_acts_with_the_explored_weights_from_its_first_step(explored, tmp_path):
     """With overlap the loop acts with a copy of the policy networks: an adapt run's copy
     holds the explored agent's weights before its first step, not the fresh agent's."""
-    overlap = {"envs": {"num": 2, "overlap": True}}
     spec = RunSpec(
-        "adapt",
-        "rs_lift",
-        "focus",
-        0,
-        tmp_path,
-        "ci",
-        source=explored["focus"],
-        run_overrides=overlap,
+        "adapt", "rs_lift", "focus", 0, tmp_path, "ci", source=explored["focus"], run_overrides=POOL
     )
     run = Run(spec)
     envs = LocalEnvs([make_env("rs_lift", **run.cfg.env_overrides)])
@@ -233,7 +231,7 @@ def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
         "checkpoint_every": 40,
         "milestones": [80, 200],
         "env_overrides": {"episode_steps": 5},
-        "envs": {"num": 2, "overlap": True},
+        **POOL,
     }
     summary = run_stage(
         RunSpec(
