@@ -44,7 +44,7 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 # `make test` runs the suite on pytest-xdist workers, each module whole on one worker, handed
 # out in collection order: the longest modules first (measured: the pipeline test alone takes
-# about 5 minutes, the SLURM module, where a cluster runs, 11 for its pipeline through the
+# about 3 minutes, the SLURM module, where a cluster runs, 7 for its pipeline through the
 # cluster before it compares it with the pipeline test's), so that none of them starts last
 # and runs on while the other workers idle.
 LONGEST_FIRST = (

@@ -3,8 +3,8 @@ runs it (docs/cluster.md): every rule its own SLURM job; a training job requeued
 cancelled mid-run, each resuming from its checkpoint; the orchestrator itself killed -9 and
 run again; then compared, table cell for table cell, with the same config run locally (the
 session's `ci_pipeline`, which tests/test_workflow.py goes on in). Runs wherever a SLURM
-controller answers (`scripts/local_slurm.sh start`, which .ci/run does); skipped in one line
-otherwise."""
+controller answers (`scripts/local_slurm.sh start`, which .ci/run does); skipped otherwise,
+each test with the one-line reason."""
 
 import json
 import os
@@ -41,7 +41,12 @@ def _no_cluster() -> str | None:
     """Why no SLURM cluster can take jobs here, or None."""
     if shutil.which("sbatch") is None:
         return "no sbatch on this machine: scripts/local_slurm.sh start makes a local cluster"
-    answer = subprocess.run(["sinfo", "-h", "-o", "%a %T"], capture_output=True, text=True)
+    try:  # at collection, where pytest-timeout does not reach: a controller may not answer
+        answer = subprocess.run(
+            ["sinfo", "-h", "-o", "%a %T"], capture_output=True, text=True, timeout=30
+        )
+    except (OSError, subprocess.TimeoutExpired) as err:
+        return f"no SLURM controller answers ({err}): scripts/local_slurm.sh start"
     if answer.returncode != 0 or not re.search(r"^up (idle|mixed|allocated)", answer.stdout, re.M):
         said = (answer.stderr or answer.stdout).strip().splitlines()[-1:] or ["no node up"]
         return f"no SLURM controller takes jobs ({said[0]}): scripts/local_slurm.sh start"
