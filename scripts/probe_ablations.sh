@@ -28,7 +28,8 @@ finished() {  # RUN...: each a finished probe of scripts/probe_evidence.sh, or a
 finished "$TEXT/data/dataset.json"
 mkdir -p "$RESULTS"
 SEARCH=(--env rs_stack --budget quick --protocol text --set probe.train_episodes=42
-    --set probe.heldout_episodes=14 --set probe.updates="$UPDATES" --set probe.eval_every=500)
+    --set probe.heldout_episodes=14 --set log_every=5
+    --set probe.updates="$UPDATES" --set probe.eval_every=500)
 CAMERA=$(python -c 'from focus.protocols import load_protocol
 import json
 print(json.dumps(load_protocol("code").envs["robosuite"]["camera"]))')

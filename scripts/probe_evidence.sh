@@ -35,7 +35,8 @@ if [ "$SEED" -ne 0 ] && [ ! -f "results/evidence/$PROTOCOL/probe/rs_stack/probe.
 fi
 mkdir -p "$RESULTS"
 SEARCH=(--protocol "$PROTOCOL" --seed "$SEED" --set probe.train_episodes=42
-    --set probe.heldout_episodes=14 --set probe.updates="$UPDATES" --set probe.eval_every=500)
+    --set probe.heldout_episodes=14 --set log_every=5
+    --set probe.updates="$UPDATES" --set probe.eval_every=500)
 pids=()
 for env in rs_lift rs_stack; do
     (

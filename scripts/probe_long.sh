@@ -24,7 +24,8 @@ fi
 # probe.updates is in the recipe because config validation holds eval_every <= updates for
 # probe-data too; the dataset does not depend on it.
 RECIPE=(--protocol "$PROTOCOL" --seed 0 --set probe.train_episodes=$EPISODES
-    --set probe.heldout_episodes=14 --set probe.updates="$UPDATES" --set probe.eval_every=500)
+    --set probe.heldout_episodes=14 --set log_every=5
+    --set probe.updates="$UPDATES" --set probe.eval_every=500)
 RUN=(--set probe.checkpoint_every=500 --set probe.scored_train_episodes=14)
 mkdir -p "$RESULTS"
 pids=()

@@ -23,7 +23,8 @@ git show 803221c:docs/evidence/metrics.csv > "$RESULTS/803221c/metrics.csv"
 focus probe-compare --updates 5000 --window 1000 --out docs/evidence/spread/machines \
     --run here=docs/evidence --run 803221c="$RESULTS/803221c"
 SEARCH=(--env rs_lift --budget quick --protocol text --set probe.train_episodes=42
-    --set probe.heldout_episodes=14 --set probe.updates=1000 --set probe.eval_every=500)
+    --set probe.heldout_episodes=14 --set log_every=5
+    --set probe.updates=1000 --set probe.eval_every=500)
 
 record() {  # NAME VAR=VALUE...: the probe data under those environment variables
     local name=$1
