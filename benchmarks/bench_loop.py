@@ -357,9 +357,12 @@ def project(args: argparse.Namespace, runs: list[dict], envs: dict[str, tuple]) 
 
     t_act, t_book, t_sample = per_step(largest)
     t_act_1, t_book_1, t_sample_1 = per_step(serial)
-    # An evaluation step of the serial run, less the simulation: acting and bookkeeping.
-    eval_episodes = serial["evaluations"] * load_run_config(args.budget).eval_episodes
-    t_eval = serial["wall_seconds_by_part"]["eval"] / (eval_episodes * steps_per_episode)
+    # An evaluation step of the serial run, less the simulation: acting and bookkeeping. Its
+    # episodes have the measured budget's length, which may differ from the paper run's.
+    measured = load_run_config(args.budget)
+    measured_steps = load_env_config(args.env, measured.env_overrides).episode_steps
+    eval_episodes = serial["evaluations"] * measured.eval_episodes
+    t_eval = serial["wall_seconds_by_part"]["eval"] / (eval_episodes * measured_steps)
     t_eval_rest = max(t_eval - envs[args.env][0], 0.0)
     u = num * repeat / paper.train_every  # updates per step of the E envs
     round_frames = num * repeat * steps_per_episode
