@@ -34,20 +34,10 @@ def main() -> None:
     results, reports = work / "results", work / "reports"
     config = results / "pipeline_config.yaml"
     plan = ["--configfile", "config/study.yaml", "--config", f"results={results}"]
-    subprocess.run(
-        [
-            str(bin_dir / "snakemake"),
-            "--cores",
-            "1",
-            *plan,
-            f"reports={reports}",
-            "--",
-            str(config),
-        ],
-        cwd=ROOT,
-        check=True,
-        capture_output=True,
-    )
+    command = [str(bin_dir / "snakemake"), "--cores", "1", *plan, f"reports={reports}"]
+    made = subprocess.run([*command, "--", str(config)], cwd=ROOT, capture_output=True, text=True)
+    if made.returncode != 0:
+        sys.exit(f"the scope rule failed:\n{made.stdout[-2000:]}{made.stderr[-2000:]}")
     scope = load_scope(config)
     for protocol in scope.protocols:
         out = reports / protocol

@@ -15,8 +15,8 @@ replay_capacity: 10000
 keep_replay: true
 adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
 # The serial loop, the env in the run's own process: a worker pool costs each run a process
-# start and an env build per worker. The pool and overlap tests (tests/test_runtime.py,
-# tests/test_pool.py) set `envs` themselves.
+# start and an env build per worker. The tests of the pool and overlap (tests/test_runtime.py)
+# set `envs` themselves.
 envs: {num: 1, overlap: false, eval_workers: 0}
 env_overrides: {episode_steps: 25}
 probe: {preset: small, train_episodes: 3, heldout_episodes: 2, episode_steps: 16,

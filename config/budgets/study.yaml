@@ -22,8 +22,9 @@ log_every: 50
 replay_capacity: 100000        # agent steps: the whole run (15k)
 keep_replay: true
 adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
-# The serial loop, two jobs at once on 2 cores: on this machine the quick pipeline took 31.0
-# min so, against 32.4 with E = 2, overlap and an evaluation worker (docs/pipeline.md).
+# The serial loop, two jobs at once on 2 cores: on this machine the quick pipeline at its size
+# before issue 38 took 31.0 min so, against 32.4 with E = 2, overlap and an evaluation worker
+# (docs/pipeline.md).
 envs: {num: 1, overlap: false, eval_workers: 0}
 env_overrides: {}
 probe: {preset: small, train_episodes: 14, heldout_episodes: 14, episode_steps: 60,

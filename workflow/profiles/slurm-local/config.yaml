@@ -8,8 +8,9 @@ default-resources:
   slurm_account: focus
   runtime: 60
   mem_mb: 4000
-# One node of this machine's cores: a training job asks for its envs' cores (4 at the ci
-# budget), more than the node has; capped here as `--cores` caps them locally.
+# One node of this machine's cores: a training job asks for its envs' cores (1 at the ci
+# budget's serial loop; more with a pool than the node has), capped here as `--cores` caps
+# them locally.
 max-threads: 2
 # The SLURM controller's own polls, not a shared filesystem's delay: outputs are local.
 latency-wait: 5
