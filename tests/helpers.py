@@ -32,6 +32,12 @@ YAW = 0.6  # rad about the vertical
 CLOSED_BELOW, OPEN_ABOVE = 0.01, 0.07
 
 
+# The env pool with overlap (two workers, the learner thread, the acting copy), which the ci
+# budget's serial loop does not take: as a run's overrides and as `focus` arguments.
+POOL = {"envs": {"num": 2, "overlap": True}}
+POOL_ARGS = ["--set", "envs.num=2", "--set", "envs.overlap=true"]
+
+
 def run_episode(
     env: ObjectCentricEnv, policy: Any, seed: int = 0
 ) -> tuple[dict[str, float], list[dict[str, Any]], list[dict[str, np.ndarray]]]:

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import torch
 import yaml
-from helpers import focus_process
+from helpers import POOL_ARGS, focus_process
 
 from focus import provenance
 from focus.cli import main
@@ -120,8 +120,7 @@ def test_kill_inside_every_write_then_a_clean_rerun(tmp_path):
     kind of write in turn; the final rerun has consecutive, unduplicated rows and no stray
     file."""
     run_dir = tmp_path / "run"
-    pool = ["--set", "envs.num=2", "--set", "envs.overlap=true"]
-    args = [*EXPLORE, "--agent", "random", *pool, "--run-dir", str(run_dir)]
+    args = [*EXPLORE, "--agent", "random", *POOL_ARGS, "--run-dir", str(run_dir)]
     folder = run_dir / "checkpoints"
 
     killed = focus_process(args, kill_at=("frames_000000200.pt", 1))  # the milestone copy

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import torch
-from helpers import ROOT, focus_command, processes_gone
+from helpers import POOL, POOL_ARGS, ROOT, focus_command, processes_gone
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.envs import make_env
@@ -47,14 +47,10 @@ def _check_run_dir(run_dir: Path, frames: int) -> dict:
     return summary
 
 
-# The env pool with overlap (learner thread, acting copy), where the ci budget runs the serial
-# loop: every agent explores through it once here.
-POOL = {"envs": {"num": 2, "overlap": True}}
-
-
 @pytest.fixture(scope="module")
 def explored(tmp_path_factory):
-    """Each agent's ci exploration run, through the pool with overlap (POOL)."""
+    """Each agent's ci exploration run, through the pool with overlap (POOL): the ci budget
+    runs the serial loop, so this is every agent's overlapped run."""
     root = tmp_path_factory.mktemp("runs")
     dirs = {}
     for agent in AGENTS:
@@ -279,11 +275,10 @@ def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(tmp_pat
     those of an uninterrupted run of the same seed."""
     whole = tmp_path / "whole"
     spec = RunSpec("explore", "rs_lift", "focus", 0, whole, "ci")
-    run_stage(replace(spec, run_overrides={"envs": {"num": 2, "overlap": True, "eval_workers": 1}}))
+    run_stage(replace(spec, run_overrides={"envs": {**POOL["envs"], "eval_workers": 1}}))
     run_dir = tmp_path / "run"
     arguments = ["explore", "--env", "rs_lift", "--agent", "focus", "--budget", "ci"]
-    arguments += ["--run-dir", str(run_dir), "--set", "envs.num=2", "--set", "envs.overlap=true"]
-    arguments += ["--set", "envs.eval_workers=1"]
+    arguments += ["--run-dir", str(run_dir), *POOL_ARGS, "--set", "envs.eval_workers=1"]
     assert _run(arguments, kill_at=("last.pt", 3)) == -signal.SIGKILL
     resumed_from = checkpoint.load_latest(run_dir / "checkpoints")
     assert resumed_from["counters"]["frames"] == 200
@@ -337,7 +332,7 @@ def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path
     run_dir = tmp_path / "run"
     arguments = ["explore", "--env", "rs_lift", "--agent", "dreamer", "--budget", "ci"]
     arguments += ["--run-dir", str(run_dir), "--set", "explore.frames=400"]
-    arguments += ["--set", "envs.num=2", "--set", "envs.overlap=true"]
+    arguments += POOL_ARGS
     stderr = tmp_path / "stderr.txt"
 
     def start(kill_at: tuple[str, int] | None = None) -> subprocess.Popen:
