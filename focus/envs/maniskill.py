@@ -27,6 +27,8 @@ _MM_PER_M = 1000.0
 # ManiSkill's Panda gripper opens at +1 and closes at -1; the env layer closes at +1.
 _GRIPPER_FLIP = np.array([1.0, 1.0, 1.0, -1.0])
 _REGISTERED: dict[str, str] = {}
+# One render system per render device, held for the life of the process (see `_hold_renderer`).
+_RENDERERS: dict[str, Any] = {}
 
 
 @dataclass(frozen=True)
@@ -183,6 +185,19 @@ def _fixed_pose_envs() -> dict[str, str]:
     return _REGISTERED
 
 
+def _hold_renderer(device: Any) -> None:
+    """SAPIEN frees its render engine, and the shader pipelines it compiled, when the last
+    render system on a device is freed: after a process's last env is gone, the next env
+    compiles them again (10-11 s on a CPU rasteriser, 0.3 s with the engine kept). A render
+    system of our own, made once per device and never freed, keeps the engine for the
+    process's later envs. It renders nothing and holds no scene."""
+    if device is None or device.name in _RENDERERS:  # None: a render backend that draws nothing
+        return
+    import sapien
+
+    _RENDERERS[device.name] = sapien.render.RenderSystem(device)
+
+
 class ManiSkillBackend(SimBackend):
     def __init__(self, config: EnvConfig) -> None:
         check_assets(config)
@@ -221,6 +236,7 @@ class ManiSkillBackend(SimBackend):
             sensor_configs=camera,
         ).unwrapped
         env = self._env
+        _hold_renderer(env.backend.render_device)
         self._camera = sim.camera_name
         self._contact_force = sim.contact_force
         self.movable = not faucet
