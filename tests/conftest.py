@@ -108,13 +108,18 @@ def ci_pipeline(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def stack_recording(tmp_path_factory) -> Path:
-    """rs_stack recorded once per session as robot data (robomimic HDF5, no masks; the
-    `ci` budget's sizes), shared by the tests of the offline path."""
+    """rs_stack recorded once per test session as robot data (robomimic HDF5, no masks; the
+    `ci` budget's sizes), for the tests of the offline path. Each xdist worker gets a copy
+    of its own, since the tests write masks into it."""
     from focus.offline.record import record_robot_dataset
     from focus.runner.config import load_run_config
 
+    def record(where: Path) -> None:
+        record_robot_dataset("rs_stack", load_run_config("ci").offline.record, where, 0, {})
+
+    recorded = _once_per_session(tmp_path_factory, "stack_recording", record)
     out = tmp_path_factory.mktemp("recording") / "rs_stack"
-    record_robot_dataset("rs_stack", load_run_config("ci").offline.record, out, 0, {})
+    shutil.copytree(recorded, out)
     return out
 
 
