@@ -1,6 +1,7 @@
 """ManiSkill3 envs on generated assets (the real loaders, self-made meshes)."""
 
-import gc
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -45,28 +46,36 @@ def test_make_reset_step_full_observations(name):
         env.close()
 
 
-def test_an_env_built_after_the_last_is_freed_renders_the_same():
-    """SAPIEN's render engine is held for the process (`_hold_renderer`), so an env built
-    after every earlier one is gone reuses the engine instead of starting a new one; its
-    images are the first env's, bit for bit, over a reset and three steps."""
-    from focus.envs import maniskill
+_HELD_ENGINE_SCRIPT = """
+import gc, sys
+import numpy as np
+from focus.envs import make_env, maniskill
 
-    def images() -> list[dict[str, np.ndarray]]:
-        env = make_env("ms_can")
-        try:
-            seen = [env.reset(seed=3)[0]]
-            for _ in range(3):
-                seen.append(env.step(np.full(4, 0.3, dtype=np.float32))[0])
-        finally:
-            env.close()
-        return seen
+def images():
+    env = make_env("ms_can")
+    seen = [env.reset(seed=3)[0]]
+    for _ in range(3):
+        seen.append(env.step(np.full(4, 0.3, dtype=np.float32))[0])
+    env.close()
+    return seen
 
-    first = images()
-    gc.collect()  # the first env, and with it its render system, is freed
-    assert len(maniskill._RENDERERS) == 1  # the engine of the one render device, held
-    for step, (a, b) in enumerate(zip(first, images(), strict=True)):
-        for key in ("rgb", "depth", "segmentation"):
-            np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key}, {step}")
+first = images()  # the process's first env: SAPIEN starts its render engine
+gc.collect()  # that env, and its render system, freed
+assert maniskill._HELD_RENDERER, "no render system held"
+for step, (a, b) in enumerate(zip(first, images(), strict=True)):
+    for key in ("rgb", "depth", "segmentation"):
+        np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key}, {step}")
+"""
+
+
+def test_an_env_built_after_the_last_is_freed_renders_what_a_fresh_engine_does():
+    """In a process of its own, so that its first env starts SAPIEN's render engine: after
+    that env is freed, the engine is held (`_hold_renderer`), and the next env, which reuses
+    it, renders the first env's images bit for bit over a reset and three steps."""
+    result = subprocess.run(
+        [sys.executable, "-c", _HELD_ENGINE_SCRIPT], capture_output=True, text=True, check=False
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
 
 
 def test_gripper_closes_at_plus_one_and_opens_at_minus_one():

@@ -27,8 +27,8 @@ _MM_PER_M = 1000.0
 # ManiSkill's Panda gripper opens at +1 and closes at -1; the env layer closes at +1.
 _GRIPPER_FLIP = np.array([1.0, 1.0, 1.0, -1.0])
 _REGISTERED: dict[str, str] = {}
-# One render system per render device, held for the life of the process (see `_hold_renderer`).
-_RENDERERS: dict[str, Any] = {}
+# A render system held for the life of the process (see `_hold_renderer`).
+_HELD_RENDERER: list[Any] = []
 
 
 @dataclass(frozen=True)
@@ -187,15 +187,19 @@ def _fixed_pose_envs() -> dict[str, str]:
 
 def _hold_renderer(device: Any) -> None:
     """SAPIEN frees its render engine, and the shader pipelines it compiled, when the last
-    render system on a device is freed: after a process's last env is gone, the next env
-    compiles them again (10-11 s on a CPU rasteriser, 0.3 s with the engine kept). A render
-    system of our own, made once per device and never freed, keeps the engine for the
-    process's later envs. It renders nothing and holds no scene."""
-    if device is None or device.name in _RENDERERS:  # None: a render backend that draws nothing
+    render system is freed: after a process's last env is gone, the next env compiles them
+    again (10-11 s on a CPU rasteriser, 0.3 s with the engine kept). A render system of our
+    own on the first env's render device, never used to draw, keeps the engine for the
+    process's later envs. SAPIEN 3 renders on one device per process, so a process stays on
+    its first. It is freed at exit before the interpreter's own teardown."""
+    if _HELD_RENDERER:
         return
+    import atexit
+
     import sapien
 
-    _RENDERERS[device.name] = sapien.render.RenderSystem(device)
+    _HELD_RENDERER.append(sapien.render.RenderSystem(device))
+    atexit.register(_HELD_RENDERER.clear)
 
 
 class ManiSkillBackend(SimBackend):
