@@ -72,12 +72,14 @@ class Progress:
         label: str,
         total: int,
         start: int,
-        stream: TextIO = sys.stderr,
+        stream: TextIO | None = None,
         unit: str = "frames",
     ) -> None:
         self.label, self.total, self.start, self.unit = label, total, start, unit
-        self.stream = stream
-        self.tty = stream.isatty()
+        # sys.stderr as it is now, not as it was when this module was imported (a test's
+        # captured stream, closed since, or a caller's redirection)
+        self.stream = sys.stderr if stream is None else stream
+        self.tty = self.stream.isatty()
         self.began = time.monotonic()
 
     def update(self, frames: int, last_return: float | None) -> None:
