@@ -12,6 +12,7 @@
 # A run with a probe.json is kept: rerunning goes on with the ones not done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/probe_recipe.sh
 export PATH="$PWD/.venv/bin:$PATH"
 RESULTS=${RESULTS:-results/evidence/ablations}
 TEXT=${TEXT:-results/evidence/text/probe/rs_stack}
@@ -28,7 +29,7 @@ finished() {  # RUN...: each a finished probe of scripts/probe_evidence.sh, or a
 finished "$TEXT/data/dataset.json"
 mkdir -p "$RESULTS"
 SEARCH=(--env rs_stack --budget quick --protocol text --set probe.train_episodes=42
-    --set probe.heldout_episodes=14 --set log_every=5
+    "${EVIDENCE_PINS[@]}"
     --set probe.updates="$UPDATES" --set probe.eval_every=500)
 CAMERA=$(python -c 'from focus.protocols import load_protocol
 import json

@@ -9,6 +9,7 @@
 # results/evidence/<protocol>/ must be there).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/probe_recipe.sh
 export PATH="$PWD/.venv/bin:$PATH"
 PROTOCOL=${PROTOCOL:-text}
 SEED=${SEED:-0}
@@ -35,7 +36,7 @@ if [ "$SEED" -ne 0 ] && [ ! -f "results/evidence/$PROTOCOL/probe/rs_stack/probe.
 fi
 mkdir -p "$RESULTS"
 SEARCH=(--protocol "$PROTOCOL" --seed "$SEED" --set probe.train_episodes=42
-    --set probe.heldout_episodes=14 --set log_every=5
+    "${EVIDENCE_PINS[@]}"
     --set probe.updates="$UPDATES" --set probe.eval_every=500)
 pids=()
 for env in rs_lift rs_stack; do

@@ -10,6 +10,7 @@
 # The probe data of scripts/probe_evidence.sh is reused where it is there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/probe_recipe.sh
 export PATH="$PWD/.venv/bin:$PATH"
 PROTOCOL=${PROTOCOL:-code}
 UPDATES=${UPDATES:-20000}
@@ -24,7 +25,7 @@ fi
 # probe.updates is in the recipe because config validation holds eval_every <= updates for
 # probe-data too; the dataset does not depend on it.
 RECIPE=(--protocol "$PROTOCOL" --seed 0 --set probe.train_episodes=$EPISODES
-    --set probe.heldout_episodes=14 --set log_every=5
+    "${EVIDENCE_PINS[@]}"
     --set probe.updates="$UPDATES" --set probe.eval_every=500)
 RUN=(--set probe.checkpoint_every=500 --set probe.scored_train_episodes=14)
 mkdir -p "$RESULTS"

@@ -11,6 +11,7 @@
 # A run with a probe.json (a dataset with a dataset.json) is kept: rerunning goes on.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/lib/probe_recipe.sh
 export PATH="$PWD/.venv/bin:$PATH"
 RESULTS=${RESULTS:-results/evidence/spread}
 TEXT=${TEXT:-results/evidence/text/probe/rs_lift}
@@ -23,7 +24,7 @@ git show 803221c:docs/evidence/metrics.csv > "$RESULTS/803221c/metrics.csv"
 focus probe-compare --updates 5000 --window 1000 --out docs/evidence/spread/machines \
     --run here=docs/evidence --run 803221c="$RESULTS/803221c"
 SEARCH=(--env rs_lift --budget quick --protocol text --set probe.train_episodes=42
-    --set probe.heldout_episodes=14 --set log_every=5
+    "${EVIDENCE_PINS[@]}"
     --set probe.updates=1000 --set probe.eval_every=500)
 
 record() {  # NAME VAR=VALUE...: the probe data under those environment variables
