@@ -1,4 +1,6 @@
-"""Test session setup: generated ManiSkill assets in a temporary MS_ASSET_DIR.
+"""Test session setup: generated ManiSkill assets in a temporary MS_ASSET_DIR, and a model
+cache of the session's own (FOCUS_MODEL_CACHE), shared by its xdist workers and the jobs
+they start, so that the suite compiles each MuJoCo model once and leaves nothing behind.
 
 ManiSkill reads MS_ASSET_DIR once, when it is first imported, so the directory is made and
 exported here, before any test can import it.
@@ -24,6 +26,7 @@ import ms_assets
 from helpers import snakemake
 
 _ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
+_MODEL_CACHE = "FOCUS_MODEL_CACHE"
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -32,6 +35,8 @@ def pytest_configure(config: pytest.Config) -> None:
         threads = str(max(1, len(os.sched_getaffinity(0)) // int(workers)))
         os.environ.setdefault("OMP_NUM_THREADS", threads)  # read when torch is first imported
         os.environ.setdefault("MKL_NUM_THREADS", threads)
+    else:  # the session itself (its xdist workers, started later, inherit the variable)
+        os.environ[_MODEL_CACHE] = tempfile.mkdtemp(prefix="focus-model-cache-")
     ms_assets.write_all(_ASSET_ROOT / "data")
     os.environ["MS_ASSET_DIR"] = str(_ASSET_ROOT)
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -40,6 +45,8 @@ def pytest_configure(config: pytest.Config) -> None:
 
 def pytest_unconfigure(config: pytest.Config) -> None:
     shutil.rmtree(_ASSET_ROOT, ignore_errors=True)
+    if not os.environ.get("PYTEST_XDIST_WORKER_COUNT"):
+        shutil.rmtree(os.environ[_MODEL_CACHE], ignore_errors=True)
 
 
 # `make test` runs the suite on pytest-xdist workers, each module whole on one worker, handed

@@ -15,6 +15,7 @@ from helpers import (
 )
 
 from focus.envs import make_env
+from focus.envs.model_cache import CACHE_ENV
 from focus.envs.scripted import GraspLift, Push, still
 from focus.errors import InvalidActionError
 
@@ -117,11 +118,18 @@ def test_stack_lift_red_cube(stack_env):
 
 
 @pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
-def test_fresh_instances_replay_the_same_episode(name):
+def test_fresh_instances_replay_the_same_episode(name, tmp_path, monkeypatch):
     """Two fresh instances reset with one seed and fed the same actions (a grasp and lift
     driven by the first) give identical observations for a full episode: the cube size
-    robosuite draws when it builds the model is seeded too."""
-    envs = [make_env(name) for _ in range(2)]
+    robosuite draws when it builds the model is seeded too. The first compiles its model and
+    keeps it in an empty model cache; the second loads it from there, compiling nothing, so
+    a cached model steps as a compiled one."""
+    compiled = _count_compiles(monkeypatch)
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    first = make_env(name)
+    assert len(compiled) == 1 and len(list(tmp_path.glob("*.mjb"))) == 1
+    envs = [first, make_env(name)]
+    assert len(compiled) == 1
     try:
         (obs, info), (other, _) = (env.reset(seed=11) for env in envs)
         policy = GraspLift()
@@ -135,11 +143,8 @@ def test_fresh_instances_replay_the_same_episode(name):
             env.close()
 
 
-@pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
-def test_building_an_env_compiles_one_mujoco_model(name, monkeypatch):
-    """robosuite compiles each robot's model on its own before the env's, unread; the env
-    skips that compile (`_no_robot_only_models`), which the replay test above shows changes
-    no observation."""
+def _count_compiles(monkeypatch) -> list[int]:
+    """The lengths of the XML models MuJoCo compiles from here on, in order."""
     import mujoco
 
     compiled = []
@@ -150,6 +155,16 @@ def test_building_an_env_compiles_one_mujoco_model(name, monkeypatch):
         return compile_xml(xml, *args)
 
     monkeypatch.setattr(mujoco.MjModel, "from_xml_string", counting)
+    return compiled
+
+
+@pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
+def test_building_an_env_compiles_one_mujoco_model(name, monkeypatch):
+    """robosuite compiles each robot's model on its own before the env's, unread; the env
+    skips that compile (`_no_robot_only_models`), which the replay test above shows changes
+    no observation. (No model cache here: with one, a model compiled before is loaded.)"""
+    monkeypatch.setenv(CACHE_ENV, "")
+    compiled = _count_compiles(monkeypatch)
     make_env(name).close()
     assert len(compiled) == 1, compiled
 

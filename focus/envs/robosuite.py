@@ -30,8 +30,10 @@ import mujoco  # noqa: E402
 import robosuite  # noqa: E402
 from robosuite.controllers import load_composite_controller_config  # noqa: E402
 from robosuite.models.robots import RobotModel  # noqa: E402
+from robosuite.utils.binding_utils import MjSim  # noqa: E402
 from robosuite.utils.transform_utils import mat2quat, quat2axisangle  # noqa: E402
 
+from focus.envs.model_cache import compiled_model  # noqa: E402
 from focus.envs.mujoco_render import MujocoRenderer  # noqa: E402
 
 _ARM = "right"
@@ -51,6 +53,18 @@ def _no_robot_only_models() -> Iterator[None]:
         RobotModel.set_mujoco_model = original
 
 
+@contextlib.contextmanager
+def _models_from_cache() -> Iterator[None]:
+    """Within it, robosuite's simulations get their model from `compiled_model` (loaded from
+    disk where this XML was compiled before), not from a compile of their own."""
+    original = MjSim.__dict__["from_xml_string"]
+    MjSim.from_xml_string = classmethod(lambda cls, xml: cls(compiled_model(xml)))
+    try:
+        yield
+    finally:
+        MjSim.from_xml_string = original
+
+
 def _release_build_memory() -> None:
     """Frees the compiler state of the last XML model, which MuJoCo keeps for
     `mj_saveLastXML` (robosuite calls it only to record demonstrations)."""
@@ -65,7 +79,7 @@ class RobosuiteBackend(SimBackend):
         sim = config.sim
         assert isinstance(sim, RobosuiteSim)
         controller = load_composite_controller_config(controller="BASIC", robot="Panda")
-        with _no_robot_only_models():
+        with _no_robot_only_models(), _models_from_cache():
             self._env = robosuite.make(
                 config.task_id,
                 robots="Panda",
