@@ -1,7 +1,7 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
 rotation of objects left at rest after a known turn; measure the gripper's response; run the
 `focus` command, optionally killed (SIGKILL) inside a chosen write; read a pipeline config as
-Snakemake merges it; wait for processes to end."""
+Snakemake merges it; wait for processes to end; check a finished run directory."""
 
 from __future__ import annotations
 
@@ -151,6 +151,36 @@ def processes_gone(pids: list[int], timeout: float = 20.0) -> bool:
             return True
         time.sleep(0.1)
     return False
+
+
+# What every finished training run directory holds.
+RUN_FILES = ["config.yaml", "episodes.csv", "eval.csv", "train.csv", "summary.json"]
+
+
+def episode_rows(run_dir: Path) -> list[dict]:
+    """The rows of a run directory's episodes.csv."""
+    import csv
+
+    with (run_dir / "episodes.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def check_run_dir(run_dir: Path, frames: int) -> dict:
+    """A finished training run of `frames` frames: its files, TensorBoard events, episodes
+    numbered in order up to its last frame with the metrics' columns. Returns its summary."""
+    import json
+
+    for name in RUN_FILES:
+        assert (run_dir / name).stat().st_size > 0, name
+    assert list((run_dir / "tb").iterdir()), "TensorBoard events"
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["frames"] == frames
+    rows = episode_rows(run_dir)
+    assert [int(r["episode"]) for r in rows] == list(range(1, len(rows) + 1))
+    assert int(rows[-1]["frame"]) == frames
+    for key in ("contact", "pos_disp", "ang_disp", "place_up", "place_right", "sparse_found_push"):
+        assert key in rows[0]
+    return summary
 
 
 def assert_card(folder: Path) -> None:

@@ -1,11 +1,11 @@
-"""The `focus` command: env data check cards, asset checks, error messages."""
+"""The `focus` command: asset checks, error messages, simulator logs (its env data check
+cards: tests/test_maniskill_envs.py and the ci pipeline test)."""
 
 import os
 import subprocess
 import sys
 
 import pytest
-from helpers import assert_card
 
 from focus.cli import main
 
@@ -45,13 +45,6 @@ def test_assets_check_reports_ok_and_missing(tmp_path, capsys):
     result = _focus("assets", "check", env={"MS_ASSET_DIR": str(tmp_path)})
     assert result.returncode == 1
     assert "ms_faucet: missing" in result.stdout and "focus assets download" in result.stderr
-
-
-@pytest.mark.slow
-def test_check_env_writes_card(tmp_path):
-    """ManiSkill here (robosuite's card: the ci pipeline test's env check)."""
-    assert main(["check-env", "ms_can", "--out", str(tmp_path)]) == 0
-    assert_card(tmp_path)
 
 
 @pytest.mark.slow

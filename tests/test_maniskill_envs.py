@@ -10,12 +10,14 @@ from helpers import (
     CLOSED_BELOW,
     OPEN_ABOVE,
     YAW,
+    assert_card,
     openings_after_gripper,
     run_episode,
     still_rotation_after_yaw,
 )
 from mani_skill.utils.structs.pose import Pose
 
+from focus.cli import main
 from focus.envs import make_env
 from focus.envs.assets import check_assets
 from focus.envs.config import load_env_config
@@ -66,6 +68,14 @@ for step, (a, b) in enumerate(zip(first, images(), strict=True)):
     for key in ("rgb", "depth", "segmentation"):
         np.testing.assert_array_equal(a[key], b[key], err_msg=f"{key}, {step}")
 """
+
+
+def test_check_env_writes_card(tmp_path):
+    """`focus check-env` of a ManiSkill env writes its card (robosuite's: the ci pipeline
+    test's env check). Here rather than in tests/test_cli.py, so that it renders on the
+    engine this module's worker has started already, not on one of its own (10-13 s)."""
+    assert main(["check-env", "ms_can", "--out", str(tmp_path)]) == 0
+    assert_card(tmp_path)
 
 
 def test_an_env_built_after_the_last_is_freed_renders_what_a_fresh_engine_does():

@@ -1,19 +1,25 @@
 """The training runtime on the real rs_lift env: run directories, adaptation, resume."""
 
 import csv
-import json
 import math
 import os
 import shutil
 import signal
 import subprocess
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
 import torch
-from helpers import POOL, POOL_ARGS, ROOT, focus_command, processes_gone
+from helpers import (
+    POOL,
+    POOL_ARGS,
+    ROOT,
+    check_run_dir,
+    episode_rows,
+    focus_command,
+    processes_gone,
+)
 
 from focus.agents.config import AGENT_NAMES, CONTROL
 from focus.envs import make_env
@@ -24,45 +30,33 @@ from focus.runner.loop import Run, RunSpec, run_stage
 
 pytestmark = pytest.mark.slow
 AGENTS = list(AGENT_NAMES)
-RUN_FILES = ["config.yaml", "episodes.csv", "eval.csv", "train.csv", "summary.json"]
 GOLDEN = Path(__file__).parent / "data" / "serial_explore"
 
 
-def _episodes(run_dir: Path) -> list[dict]:
-    with (run_dir / "episodes.csv").open(newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def _check_run_dir(run_dir: Path, frames: int) -> dict:
-    for name in RUN_FILES:
-        assert (run_dir / name).stat().st_size > 0, name
-    assert list((run_dir / "tb").iterdir()), "TensorBoard events"
-    summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["frames"] == frames
-    rows = _episodes(run_dir)
-    assert [int(r["episode"]) for r in rows] == list(range(1, len(rows) + 1))
-    assert int(rows[-1]["frame"]) == frames
-    for key in ("contact", "pos_disp", "ang_disp", "place_up", "place_right", "sparse_found_push"):
-        assert key in rows[0]
-    return summary
+# FOCUS's overlapped run with its evaluations on a worker of their own as well.
+EVAL_WORKER = {"envs": {**POOL["envs"], "eval_workers": 1}}
+EVAL_WORKER_ARGS = [*POOL_ARGS, "--set", "envs.eval_workers=1"]
 
 
 @pytest.fixture(scope="module")
 def explored(tmp_path_factory):
     """Each agent's ci exploration run, through the pool with overlap (POOL): the ci budget
-    runs the serial loop, so this is every agent's overlapped run."""
+    runs the serial loop, so this is every agent's overlapped run. FOCUS's evaluates on an
+    env worker of its own (EVAL_WORKER), the run that the killed and resumed one of
+    `test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation` must equal."""
     root = tmp_path_factory.mktemp("runs")
     dirs = {}
     for agent in AGENTS:
         run_dir = root / f"explore_{agent}"
-        run_stage(RunSpec("explore", "rs_lift", agent, 0, run_dir, "ci", run_overrides=POOL))
+        overrides = EVAL_WORKER if agent == "focus" else POOL
+        run_stage(RunSpec("explore", "rs_lift", agent, 0, run_dir, "ci", run_overrides=overrides))
         dirs[agent] = run_dir
     return dirs
 
 
 @pytest.mark.parametrize("agent", AGENTS)
 def test_explore_writes_a_complete_run_directory(explored, agent):
-    summary = _check_run_dir(explored[agent], 300)
+    summary = check_run_dir(explored[agent], 300)
     assert summary["updates"] > 0 and summary["evaluations"] == 2  # at 200 frames and at the end
     train = (explored[agent] / "train.csv").read_text()
     assert "model_loss" in train and ("expl_actor_loss" in train) == (agent != "dreamer")
@@ -75,7 +69,7 @@ def test_adapt_continues_every_agent(explored, agent, tmp_path):
     summary = run_stage(
         RunSpec("adapt", "rs_lift", agent, 0, run_dir, "ci", source=explored[agent])
     )
-    _check_run_dir(run_dir, 100)
+    check_run_dir(run_dir, 100)
     assert summary["updates"] > 0
     # The exploration replay came along: its episodes plus the new ones.
     explored_episodes = len(list((explored[agent] / "replay").glob("ep_*")))
@@ -106,15 +100,6 @@ def test_adapt_acts_with_the_explored_weights_from_its_first_step(explored, tmp_
         session.close()
     finally:
         envs.close()
-
-
-@pytest.mark.parametrize("agent", ["focus", "dreamer"])
-def test_dense_runs(agent, tmp_path):
-    run_dir = tmp_path / "dense"
-    run_stage(RunSpec("dense", "rs_lift", agent, 0, run_dir, "ci"))
-    _check_run_dir(run_dir, 200)
-    rewards = [float(r["return"]) for r in _episodes(run_dir)]
-    assert any(r > 0 for r in rewards), "the shaped reward of Lift is positive near the cube"
 
 
 def test_random_control_explores_resumes_and_never_learns(tmp_path):
@@ -242,7 +227,7 @@ def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
         )
     )
     assert (summary["frames"], summary["episodes"], summary["evaluations"]) == (200, 20, 4)
-    episodes = _episodes(tmp_path)
+    episodes = episode_rows(tmp_path)
     assert [int(r["worker"]) for r in episodes] == [0, 1] * 10
     assert [int(r["frame"]) for r in episodes] == list(range(10, 201, 10))
     # Frames after the seed phase, counted at each agent step of both envs (the step that
@@ -267,18 +252,16 @@ def test_two_workers_keep_every_schedule_exact_in_frames(tmp_path):
     ]
 
 
-def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(tmp_path):
+def test_overlapped_run_is_reproducible_and_resumes_a_pending_evaluation(explored, tmp_path):
     """The ci budget's FOCUS run with E = 2, overlap and its evaluations on a worker of their
     own (learner, evaluator and checkpoint writer on threads), killed -9 inside its last
     checkpoint write: the checkpoint it resumes from (200 frames) holds the evaluation
     started at its frame; the rerun evaluates it again, and every row of every CSV equals
-    those of an uninterrupted run of the same seed."""
-    whole = tmp_path / "whole"
-    spec = RunSpec("explore", "rs_lift", "focus", 0, whole, "ci")
-    run_stage(replace(spec, run_overrides={"envs": {**POOL["envs"], "eval_workers": 1}}))
+    those of an uninterrupted run of the same seed (`explored`'s)."""
+    whole = explored["focus"]
     run_dir = tmp_path / "run"
     arguments = ["explore", "--env", "rs_lift", "--agent", "focus", "--budget", "ci"]
-    arguments += ["--run-dir", str(run_dir), *POOL_ARGS, "--set", "envs.eval_workers=1"]
+    arguments += ["--run-dir", str(run_dir), *EVAL_WORKER_ARGS]
     assert _run(arguments, kill_at=("last.pt", 3)) == -signal.SIGKILL
     resumed_from = checkpoint.load_latest(run_dir / "checkpoints")
     assert resumed_from["counters"]["frames"] == 200
@@ -353,7 +336,7 @@ def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path
     def wait_for(episodes: int, process: subprocess.Popen) -> None:
         deadline = time.monotonic() + 240
         while time.monotonic() < deadline and process.poll() is None:
-            rows = _episodes(run_dir) if (run_dir / "episodes.csv").exists() else []
+            rows = episode_rows(run_dir) if (run_dir / "episodes.csv").exists() else []
             if len(rows) >= episodes:
                 return
             time.sleep(0.1)
@@ -381,14 +364,14 @@ def test_killed_interrupted_and_broken_runs_resume_and_leave_no_workers(tmp_path
     process = start(kill_at=("ep_", 2))
     workers = _workers(process.pid)
     assert stopped(process, workers, "kill -9 of the run") == -signal.SIGKILL
-    assert len(_episodes(run_dir)) == restored  # a round's rows follow its episodes' files
+    assert len(episode_rows(run_dir)) == restored  # a round's rows follow its episodes' files
     assert len(list((run_dir / "replay").glob("*.tmp"))) == 1
     process = start()
     workers = _workers(process.pid)
     assert process.wait(timeout=300) == 0, stderr.read_text()[-3000:]
     assert processes_gone(workers)
-    _check_run_dir(run_dir, 400)
-    assert [int(r["worker"]) for r in _episodes(run_dir)] == [0, 1] * 4
+    check_run_dir(run_dir, 400)
+    assert [int(r["worker"]) for r in episode_rows(run_dir)] == [0, 1] * 4
     assert sorted(p.name for p in (run_dir / "replay").iterdir()) == [
         f"ep_{i:08d}" for i in range(8)
     ]
@@ -403,7 +386,7 @@ def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):
     assert int(checkpoint.load_latest(tmp_path)["step"]) == 1
 
 
-def test_recon_scores_the_probes_interaction_episodes(explored, tmp_path):
+def test_recon_scores_the_probes_interactionepisode_rows(explored, tmp_path):
     from focus.probe.dataset import record_dataset
     from focus.runner.config import load_run_config
     from focus.runner.recon import write_recon

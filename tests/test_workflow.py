@@ -10,7 +10,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from helpers import assert_card, checkout_copy, pipeline_config, snakemake
+from helpers import (
+    assert_card,
+    check_run_dir,
+    checkout_copy,
+    episode_rows,
+    pipeline_config,
+    snakemake,
+)
 
 from benchmarks.first_contact import stage_seconds
 from focus.agents.config import AGENT_NAMES, CONTROL
@@ -193,7 +200,9 @@ CODE_RUNS = (("explore",), ("adapt", "push"), ("dense",))  # FOCUS's under `code
 @pytest.mark.slow
 @pytest.mark.timeout(1200)  # the pipeline, or a wait for another worker's run of it, and more
 def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
-    """config/ci.yaml's whole DAG under `text` (the `ci_pipeline` fixture); then, in the same
+    """config/ci.yaml's whole DAG under `text` (the `ci_pipeline` fixture), its dense runs
+    checked as tests/test_runtime.py checks the other stages' (files, episodes, a positive
+    shaped reward); then, in the same
     results, FOCUS's `code` runs of each training stage and the code protocol's probe data:
     the runs see object positions, and only the code protocol's jobs are planned beside
     text's finished ones. (Every agent's exploration and Dreamer's adaptation under `code`:
@@ -240,6 +249,11 @@ def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
         for ext in ("png", "pdf"):
             assert (own / "figures" / f"{name}.{ext}").stat().st_size > 1000
     _assert_our_cells(config, reports, "text")
+    for agent in config["dense"]["agents"]:  # the dense runs, of the ci budget's 200 frames
+        run_dir = results / "text" / "dense" / "rs_lift" / agent / "seed0"
+        check_run_dir(run_dir, load_run_config("ci").dense.frames)
+        rewards = [float(row["return"]) for row in episode_rows(run_dir)]
+        assert any(r > 0 for r in rewards), "the shaped reward of Lift is positive near the cube"
     assert "### World-model probe (text)" in section
     assert "| rs_lift | cube |" in section and "- rs_lift: preset `small`, 6 updates" in section
     for agent in [*config["agents"], CONTROL]:  # ours, then the paper's (— for the control)
