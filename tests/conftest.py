@@ -26,6 +26,8 @@ import ms_assets
 from helpers import snakemake
 
 _ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
+# focus.envs.model_cache.CACHE_ENV, not imported here: it imports MuJoCo, which reads
+# MUJOCO_GL once, when imported, and pytest_configure sets that first.
 _MODEL_CACHE = "FOCUS_MODEL_CACHE"
 
 
