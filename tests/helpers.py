@@ -1,7 +1,8 @@
 """Shared helpers: run a policy for one episode and collect the metrics row; measure the
 rotation of objects left at rest after a known turn; measure the gripper's response; run the
 `focus` command, optionally killed (SIGKILL) inside a chosen write; read a pipeline config as
-Snakemake merges it; wait for processes to end; check a finished run directory."""
+Snakemake merges it; wait for processes to end; check a finished run directory; count
+MuJoCo's compiles."""
 
 from __future__ import annotations
 
@@ -151,6 +152,21 @@ def processes_gone(pids: list[int], timeout: float = 20.0) -> bool:
             return True
         time.sleep(0.1)
     return False
+
+
+def count_compiles(monkeypatch) -> list[str]:
+    """The XML models MuJoCo compiles from here on (`MjModel.from_xml_string`), in order."""
+    import mujoco
+
+    compiled: list[str] = []
+    compile_xml = mujoco.MjModel.from_xml_string
+
+    def counting(xml: str, *args):
+        compiled.append(xml)
+        return compile_xml(xml, *args)
+
+    monkeypatch.setattr(mujoco.MjModel, "from_xml_string", counting)
+    return compiled
 
 
 # What every finished training run directory holds.

@@ -8,6 +8,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from helpers import count_compiles
 
 from focus.envs import model_cache
 from focus.envs.model_cache import CACHE_ENV, compiled_model, model_key
@@ -30,15 +31,7 @@ def scene(tmp_path, monkeypatch):
     mesh.write_text(TETRAHEDRON)
     cache = tmp_path / "cache"
     monkeypatch.setenv(CACHE_ENV, str(cache))
-    compiles = []
-    compile_xml = mujoco.MjModel.from_xml_string
-
-    def counting(xml: str, *args):
-        compiles.append(xml)
-        return compile_xml(xml, *args)
-
-    monkeypatch.setattr(mujoco.MjModel, "from_xml_string", counting)
-    return _xml(mesh), mesh, cache, compiles
+    return _xml(mesh), mesh, cache, count_compiles(monkeypatch)
 
 
 def _same_model(a: mujoco.MjModel, b: mujoco.MjModel) -> bool:

@@ -9,6 +9,7 @@ from helpers import (
     CLOSED_BELOW,
     OPEN_ABOVE,
     YAW,
+    count_compiles,
     openings_after_gripper,
     run_episode,
     still_rotation_after_yaw,
@@ -124,7 +125,7 @@ def test_fresh_instances_replay_the_same_episode(name, tmp_path, monkeypatch):
     robosuite draws when it builds the model is seeded too. The first compiles its model and
     keeps it in an empty model cache; the second loads it from there, compiling nothing, so
     a cached model steps as a compiled one."""
-    compiled = _count_compiles(monkeypatch)
+    compiled = count_compiles(monkeypatch)
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
     first = make_env(name)
     assert len(compiled) == 1 and len(list(tmp_path.glob("*.mjb"))) == 1
@@ -143,28 +144,13 @@ def test_fresh_instances_replay_the_same_episode(name, tmp_path, monkeypatch):
             env.close()
 
 
-def _count_compiles(monkeypatch) -> list[int]:
-    """The lengths of the XML models MuJoCo compiles from here on, in order."""
-    import mujoco
-
-    compiled = []
-    compile_xml = mujoco.MjModel.from_xml_string
-
-    def counting(xml: str, *args):
-        compiled.append(len(xml))
-        return compile_xml(xml, *args)
-
-    monkeypatch.setattr(mujoco.MjModel, "from_xml_string", counting)
-    return compiled
-
-
 @pytest.mark.parametrize("name", ["rs_lift", "rs_stack"])
 def test_building_an_env_compiles_one_mujoco_model(name, monkeypatch):
     """robosuite compiles each robot's model on its own before the env's, unread; the env
     skips that compile (`_no_robot_only_models`), which the replay test above shows changes
     no observation. (No model cache here: with one, a model compiled before is loaded.)"""
     monkeypatch.setenv(CACHE_ENV, "")
-    compiled = _count_compiles(monkeypatch)
+    compiled = count_compiles(monkeypatch)
     make_env(name).close()
     assert len(compiled) == 1, compiled
 

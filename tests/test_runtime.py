@@ -386,7 +386,7 @@ def test_truncated_last_checkpoint_falls_back_to_previous(tmp_path):
     assert int(checkpoint.load_latest(tmp_path)["step"]) == 1
 
 
-def test_recon_scores_the_probes_interactionepisode_rows(explored, tmp_path):
+def test_recon_scores_the_probes_interaction_episodes(explored, tmp_path):
     from focus.probe.dataset import record_dataset
     from focus.runner.config import load_run_config
     from focus.runner.recon import write_recon

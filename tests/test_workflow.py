@@ -202,12 +202,12 @@ CODE_RUNS = (("explore",), ("adapt", "push"), ("dense",))  # FOCUS's under `code
 def test_ci_pipeline_end_to_end(ci_pipeline, tmp_path):
     """config/ci.yaml's whole DAG under `text` (the `ci_pipeline` fixture), its dense runs
     checked as tests/test_runtime.py checks the other stages' (files, episodes, a positive
-    shaped reward); then, in the same
-    results, FOCUS's `code` runs of each training stage and the code protocol's probe data:
-    the runs see object positions, and only the code protocol's jobs are planned beside
-    text's finished ones. (Every agent's exploration and Dreamer's adaptation under `code`:
-    tests/test_protocols.py; probe training on code settings: tests/test_probe.py; recon
-    under `code` and a whole offline run under `code` run in no test.)"""
+    shaped reward); then, in the same results, FOCUS's `code` runs of each training stage
+    and the code protocol's probe data: the runs see object positions, and only the code
+    protocol's jobs are planned beside text's finished ones. (Every agent's exploration and
+    Dreamer's adaptation under `code`: tests/test_protocols.py; probe training on code
+    settings: tests/test_probe.py; recon under `code` and a whole offline run under `code`
+    run in no test.)"""
     results, reports = ci_pipeline / "results", ci_pipeline / "reports"
     where = [
         "--configfile",
