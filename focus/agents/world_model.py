@@ -187,9 +187,12 @@ class WorldModel(nn.Module):
 
     def compile(self) -> None:
         """Compiles (torch.compile) the convolutional encoder and decoder, where an update
-        spends most of its compute."""
-        self.encoder.cnn.compile()
-        self.decoder.net.compile()
+        spends most of its compute. With static shapes: a run meets a few batch shapes (the
+        update's, acting's, evaluating's), each compiled once. Left to torch's default, the
+        second shape recompiles the encoder for symbolic shapes, which cost 27 CPU s against
+        6 s for a static recompile (acting after an update, small preset, CPU, 2026-12-23)."""
+        self.encoder.cnn.compile(dynamic=False)
+        self.decoder.net.compile(dynamic=False)
 
     def loss(self, batch: dict[str, torch.Tensor]) -> WorldModelOutput:
         """batch (`batch_keys`): rgb (B,T,H,W,3) uint8, depth (B,T,H,W,1), segmentation
