@@ -2,11 +2,15 @@
 # One install script for `make setup` and the Dockerfile.
 #   scripts/install.sh system   apt packages for headless rendering (root only; skipped otherwise)
 #   scripts/install.sh python   the project into $VENV from the lock file (default .venv)
-#   scripts/install.sh          both
+#   scripts/install.sh orchestrator
+#                               Snakemake + its SLURM plugin into $ORCHESTRATOR_VENV (default
+#                               .venv-orchestrator), rebuilt only when its requirements change
+#   scripts/install.sh          all three
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
 VENV=${VENV:-$root/.venv}
+ORCHESTRATOR_VENV=${ORCHESTRATOR_VENV:-$root/.venv-orchestrator}
 PYTHON=${PYTHON:-python3.11}
 LOCK=$root/requirements/lock.txt
 CUDA_LOCK=$root/requirements/lock-cuda.txt
@@ -100,9 +104,31 @@ install_python() {
   log "python environment ok: $VENV"
 }
 
+# The orchestrator's environment (docs/cluster.md; the SLURM tests use it), apart from the
+# project's: the SLURM plugin needs numpy >= 2, robosuite numpy < 2. A stamp holds the digest of
+# requirements/orchestrator.txt; another digest means a fresh environment, so that no package
+# a changed file dropped stays behind.
+install_orchestrator() {
+  local requirements=$root/requirements/orchestrator.txt stamp=$ORCHESTRATOR_VENV/requirements.sha256
+  local digest
+  digest=$(sha256sum "$requirements" | cut -d' ' -f1)
+  if [ "$(cat "$stamp" 2>/dev/null)" = "$digest" ]; then
+    log "orchestrator environment ok: $ORCHESTRATOR_VENV (up to date)"
+    return 0
+  fi
+  command -v "$PYTHON" >/dev/null || PYTHON=python3
+  log "creating $ORCHESTRATOR_VENV with $PYTHON"
+  rm -rf "$ORCHESTRATOR_VENV"
+  "$PYTHON" -m venv "$ORCHESTRATOR_VENV"
+  "$ORCHESTRATOR_VENV/bin/python" -m pip install -q -r "$requirements"
+  echo "$digest" > "$stamp"
+  log "orchestrator environment ok: $ORCHESTRATOR_VENV"
+}
+
 case "${1:-all}" in
   system) install_system ;;
   python) install_python ;;
-  all) install_system; install_python ;;
-  *) echo "usage: $0 [system|python|all]" >&2; exit 2 ;;
+  orchestrator) install_orchestrator ;;
+  all) install_system; install_python; install_orchestrator ;;
+  *) echo "usage: $0 [system|python|orchestrator|all]" >&2; exit 2 ;;
 esac

@@ -14,7 +14,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import venv
 from collections.abc import Callable
 from pathlib import Path
 
@@ -23,7 +22,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 import ms_assets
-from helpers import snakemake
+from helpers import ROOT, snakemake
 
 _ASSET_ROOT = Path(tempfile.mkdtemp(prefix="focus-ms-assets-"))
 # focus.envs.model_cache.CACHE_ENV, not imported here: it imports MuJoCo, which reads
@@ -134,15 +133,14 @@ def stack_recording(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def orchestrator(tmp_path_factory) -> Path:
-    """Snakemake + the SLURM executor plugin from requirements/orchestrator.txt, in their own
-    environment (the plugin needs numpy >= 2; the project needs numpy < 2), built once per
-    test session for tests/test_container.py and tests/test_slurm.py."""
+    """The checkout's orchestrator environment, `.venv-orchestrator` (Snakemake + the SLURM
+    executor plugin, requirements/orchestrator.txt), for tests/test_container.py and
+    tests/test_slurm.py. `make setup` builds it; `scripts/install.sh orchestrator`, run here
+    once per session, builds it afresh only where it is missing or that file has changed."""
 
     def install(where: Path) -> str | None:
-        venv.create(where, with_pip=True)
-        pip = [str(where / "bin" / "python"), "-m", "pip", "install", "-q"]
         result = subprocess.run(
-            [*pip, "-r", str(Path(__file__).parents[1] / "requirements" / "orchestrator.txt")],
+            [str(ROOT / "scripts" / "install.sh"), "orchestrator"],
             capture_output=True,
             text=True,
             check=False,
@@ -151,4 +149,5 @@ def orchestrator(tmp_path_factory) -> Path:
             return f"cannot install the orchestrator environment: {result.stderr[-500:]}"
         return None
 
-    return _once_per_session(tmp_path_factory, "orchestrator", install) / "bin"
+    _once_per_session(tmp_path_factory, "orchestrator", install)
+    return ROOT / ".venv-orchestrator" / "bin"
