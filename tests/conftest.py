@@ -51,16 +51,26 @@ def pytest_unconfigure(config: pytest.Config) -> None:
 
 
 # `make test` runs the suite on pytest-xdist workers, each module whole on one worker, handed
-# out in collection order: the longest modules first (measured: the pipeline test alone takes
-# about 3 minutes, the SLURM module, where a cluster runs, 7 for its pipeline through the
-# cluster before it compares it with the pipeline test's), so that none of them starts last
-# and runs on while the other workers idle.
+# out in collection order: the longest modules first, so that none of them starts last and
+# runs on while the other workers idle, and the short ones fill the end. Measured, seconds of
+# one worker on 2 cores (2026-12-23, AMD EPYC): the SLURM module, where a cluster runs, about
+# 420 (its pipeline through the cluster, then compared with the pipeline test's); then 248,
+# 230, 158, 84, 81, 70, 69, 67, 58, 33, 25, 15, 12 in this order; every other module < 6.
 LONGEST_FIRST = (
     "test_slurm.py",
     "test_workflow.py",
     "test_runtime.py",
     "test_agents.py",
     "test_reruns.py",
+    "test_maniskill_envs.py",
+    "test_protocols.py",
+    "test_robosuite_envs.py",
+    "test_analysis.py",
+    "test_probe.py",
+    "test_offline.py",
+    "test_cli.py",
+    "test_container.py",
+    "test_pool.py",
 )
 
 
