@@ -42,6 +42,12 @@ def _no_cluster() -> str | None:
     if shutil.which("sbatch") is None:
         return "no sbatch on this machine: scripts/local_slurm.sh start makes a local cluster"
     try:  # at collection, where pytest-timeout does not reach: a controller may not answer
+        # `scontrol ping` says at once that a configured controller is down, where sinfo
+        # retries for 9 s (measured, Slurm 22.05) on each xdist worker before it fails.
+        ping = subprocess.run(["scontrol", "ping"], capture_output=True, text=True, timeout=30)
+        if ping.returncode != 0:
+            said = (ping.stdout or ping.stderr).strip().splitlines()[:1] or ["no answer"]
+            return f"no SLURM controller is up ({said[0]}): scripts/local_slurm.sh start"
         answer = subprocess.run(
             ["sinfo", "-h", "-o", "%a %T"], capture_output=True, text=True, timeout=30
         )
