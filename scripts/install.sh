@@ -12,6 +12,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 VENV=${VENV:-$root/.venv}
 ORCHESTRATOR_VENV=${ORCHESTRATOR_VENV:-$root/.venv-orchestrator}
 PYTHON=${PYTHON:-python3.11}
+command -v "$PYTHON" >/dev/null || PYTHON=python3  # the venvs' interpreter
 LOCK=$root/requirements/lock.txt
 CUDA_LOCK=$root/requirements/lock-cuda.txt
 EXTRAS=${EXTRAS:-dev,sam2}
@@ -91,7 +92,6 @@ install_sam2() {
 
 install_python() {
   if [ ! -x "$VENV/bin/python" ]; then
-    command -v "$PYTHON" >/dev/null || PYTHON=python3
     log "creating $VENV with $PYTHON"
     "$PYTHON" -m venv "$VENV"
   fi
@@ -116,7 +116,6 @@ install_orchestrator() {
     log "orchestrator environment ok: $ORCHESTRATOR_VENV (up to date)"
     return 0
   fi
-  command -v "$PYTHON" >/dev/null || PYTHON=python3
   log "creating $ORCHESTRATOR_VENV with $PYTHON"
   rm -rf "$ORCHESTRATOR_VENV"
   "$PYTHON" -m venv "$ORCHESTRATOR_VENV"
