@@ -54,10 +54,15 @@ COPY docker/nvidia/10_nvidia.json /usr/share/glvnd/egl_vendor.d/10_nvidia.json
 
 # The project from the lock file, then the assets: the YCB set and faucet model 5007. Where
 # scripts/image.sh mounted the host's pip configuration (podman), pip installs from the same
-# indexes as `make setup` there.
+# indexes as `make setup` there. TORCH=cuda (`make image TORCH=cuda`, which leaves out that
+# configuration's local wheel folders) fails the build unless torch is a CUDA build. With no
+# cache, pip leaves no copy of the wheels it downloads (2.7 GB for the CUDA build) in the layer.
+ARG TORCH=any
 COPY . .
 RUN if [ -f /run/host-pip/conf/pip.conf ]; then export PIP_CONFIG_FILE=/run/host-pip/conf/pip.conf; fi \
-    && scripts/install.sh python
+    && PIP_NO_CACHE_DIR=1 scripts/install.sh python \
+    && if [ "$TORCH" = cuda ]; then python -c 'import sys, torch; sys.exit(None if torch.version.cuda \
+        else f"TORCH=cuda, but torch {torch.__version__} is not a CUDA build")'; fi
 RUN if [ "$MANISKILL_ASSETS" = skip ]; then \
         mkdir -p "$MS_ASSET_DIR" \
         && echo "ManiSkill assets skipped at build (MANISKILL_ASSETS=skip): run focus assets download" \

@@ -35,7 +35,8 @@ reference-setup:
 	VENV=$(abspath $(REFERENCE_VENV)) scripts/install.sh python
 	$(REFERENCE_VENV)/bin/python -m pip install -q -c requirements/lock.txt -r requirements/reference.txt
 
-# The container image with docker or podman (scripts/image.sh, docs/cluster.md):
-#   make image [BASE_IMAGE=<image>] [ASSETS=skip]
+# The container image with docker or podman (scripts/image.sh, docs/cluster.md); TORCH=cuda
+# takes torch's CUDA build from the indexes where the host's pip has a local CPU wheel:
+#   make image [BASE_IMAGE=<image>] [ASSETS=skip] [TORCH=cuda]
 image:
-	BASE_IMAGE=$(BASE_IMAGE) ASSETS=$(ASSETS) scripts/image.sh
+	BASE_IMAGE=$(BASE_IMAGE) ASSETS=$(ASSETS) TORCH=$(TORCH) scripts/image.sh

@@ -11,7 +11,7 @@ SUITE=bookworm
 . scripts/lib/engine.sh
 # shellcheck source=scripts/lib/apt_archive.sh
 . scripts/lib/apt_archive.sh
-command -v debootstrap >/dev/null || { echo "debootstrap missing: apt-get install debootstrap" >&2; exit 2; }
+require debootstrap
 mirror=$(debian_archive_uri "$SUITE")
 [ -n "$mirror" ] || { echo "no Debian $SUITE archive in this machine's apt sources" >&2; exit 2; }
 root=$(mktemp -d)

@@ -6,10 +6,14 @@ Each local path they name (a certificate, find-links folders, file:// indexes, c
 files; a file:// index with its parent folder, where its pages' relative links lead) is
 given a place under MOUNT and listed as a read-only volume; the settings, with
 those paths rewritten, go to one pip.conf in STAGING, itself mounted at MOUNT/conf.
+With --no-find-links the find-links folders are left out, and every package comes from the
+indexes: `make image TORCH=cuda`, where such a folder holds torch's CPU wheel (a local
+`+cpu` version satisfies `torch==2.13.0` and pip prefers it to the index's CUDA build).
 
-    python scripts/host_pip.py STAGING    # prints one volume (host:container:ro) per line
+    python scripts/host_pip.py [--no-find-links] STAGING    # one volume (host:container:ro) a line
 """
 
+import argparse
 import configparser
 import subprocess
 import sys
@@ -60,8 +64,15 @@ def relocate(sections: dict[str, dict[str, str]]) -> dict[str, str]:
 
 
 def main() -> None:
-    staging = Path(sys.argv[1])
+    cli = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    cli.add_argument("staging", type=Path)
+    cli.add_argument("--no-find-links", action="store_true")
+    args = cli.parse_args()
+    staging = args.staging
     sections = settings()
+    if args.no_find_links:
+        for values in sections.values():
+            values.pop("find-links", None)
     places = relocate(sections)
     parser = configparser.ConfigParser(interpolation=None)
     parser.read_dict(sections)

@@ -4,6 +4,9 @@
 #   BASE_IMAGE=<image>  the base (default: the Dockerfile's CUDA runtime; scripts/debian_base.sh
 #                       makes a Debian 12 one where no registry can be reached)
 #   ASSETS=skip         no ManiSkill asset download (its host unreachable); the image says so
+#   TORCH=cuda          torch's CUDA build and the nvidia wheels of lock-cuda.txt from the
+#                       indexes, even where the host's find-links hold a CPU torch (they are
+#                       left out); the build fails unless torch reports a CUDA version
 # With podman, the build installs from the host's pip configuration (scripts/host_pip.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,12 +20,18 @@ case "${ASSETS:-download}" in
   skip) args+=(--build-arg MANISKILL_ASSETS=skip) ;;
   *) echo "ASSETS must be download or skip, not '$ASSETS'" >&2; exit 2 ;;
 esac
+pip_flags=()
+case "${TORCH:-any}" in
+  any) ;;
+  cuda) args+=(--build-arg TORCH=cuda); pip_flags+=(--no-find-links) ;;
+  *) echo "TORCH must be any or cuda, not '$TORCH'" >&2; exit 2 ;;
+esac
 staging=$(mktemp -d)
 trap 'rm -rf "$staging"' EXIT
 if [ "$ENGINE" = podman ]; then
   python=python3
   [ ! -x .venv/bin/python ] || python=.venv/bin/python
-  while read -r volume; do args+=(--volume "$volume"); done < <("$python" scripts/host_pip.py "$staging")
+  while read -r volume; do args+=(--volume "$volume"); done < <("$python" scripts/host_pip.py "${pip_flags[@]}" "$staging")
 else
   echo "[image] docker build mounts no host folders: the host's pip configuration is not used"
 fi

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The image checked as a cluster job would use it: `focus check-env rs_lift`, then the ci
-# pipeline to REPORT.md, as the image's own non-root user, with everything written to OUT on
-# this machine (mounted at /out).
+# The image checked as a cluster job would use it: its torch (version, CUDA version or None),
+# `focus check-env rs_lift`, then the ci pipeline to REPORT.md, as the image's own non-root
+# user, with everything written to OUT on this machine (mounted at /out).
 #   scripts/image_pipeline.sh OUT [IMAGE]     (IMAGE: focus-repro:<version>, as `make image`)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,7 +17,8 @@ chown "$uid" "$OUT"
 start=$(date +%s)
 engine run --rm --network host "${LIMIT_FLAGS[@]}" --volume "$OUT:/out" "$IMAGE" bash -c '
   set -euo pipefail
-  echo "[image] $(id -un) (uid $(id -u)) in $(pwd), $(python --version)"
+  echo "[image] $(id -un) (uid $(id -u)) in $(pwd), $(python --version)," \
+    "torch $(python -c "import torch; print(torch.__version__, \"CUDA\", torch.version.cuda)")"
   focus check-env rs_lift --out /out/envcheck/rs_lift
   snakemake --cores 2 --configfile config/ci.yaml --config results=/out/results reports=/out/reports
 '
