@@ -46,6 +46,9 @@ env_notes:
 results: results
 container: docker://ghcr.io/focus-repro/focus:0.1.0  # built from Dockerfile
 reports: reports
+# The cluster node class every job must fit, {cores, gpus, mem_mb}: the plan refuses a job
+# larger than it (SLURM would never start one). null: none (a local run; --cores caps threads).
+node: null
 resources:
-  train: {gpus: 0, mem_mb: 4000, runtime: 60}   # threads: the budget's envs (EnvsConfig.cores)
+  train: {gpus: 0, mem_mb: 4000, runtime: 60}   # threads: the budget's envs (RunConfig.job_cores)
   light: {gpus: 0, mem_mb: 2000, runtime: 15, threads: 1}

@@ -17,6 +17,11 @@ dense: {envs: [rs_lift, rs_stack, ms_faucet]}
 probe: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
 recon: {envs: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
 offline: null                  # your robot's dataset here (docs/offline.md)
+# The node class of your cluster: one GPU, 16 cores and 128 GB per node. Each job must fit
+# it, and a training job opens as many of the budget's 5 evaluation workers as the node's
+# cores leave room for beside its 10 env workers, the loop and the learner: 4 here (16
+# threads), 5 on a 32-core node (17). Change the numbers to your nodes'.
+node: {cores: 16, gpus: 1, mem_mb: 128000}
 resources:
-  train: {gpus: 1, mem_mb: 32000, runtime: 2880}  # 17 threads: 10 env and 5 eval workers, loop, learner
+  train: {gpus: 1, mem_mb: 32000, runtime: 2880}
   light: {mem_mb: 8000, runtime: 60}

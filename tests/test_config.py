@@ -194,3 +194,20 @@ def test_a_training_job_declares_the_cores_it_keeps_busy():
     assert (serial.job_cores(learns=True), serial.job_cores(learns=False)) == (1, 1)
     lockstep = load_run_config("ci", {"envs": {"num": 2}})  # 2 workers, no threads
     assert lockstep.job_cores(learns=True) == 3
+
+
+def test_a_node_gets_as_many_evaluation_workers_as_its_cores_leave_room_for():
+    """The budget's evaluation workers are the most a job opens: beside the paper's 10 env
+    workers, the loop and the learner, a 16-core node has room for 4, a 32-core node for all 5;
+    a node too small for even the env workers gets none (and the plan refuses the job)."""
+    from focus.runner.config import load_run_config
+
+    paper = load_run_config("paper")
+    assert paper.within(32) is paper
+    sixteen = paper.within(16)
+    assert sixteen.envs.eval_workers == 4 and sixteen.job_cores(learns=True) == 16
+    assert sixteen.job_cores(learns=False) == 11  # the control opens no evaluation workers
+    assert paper.within(17).envs.eval_workers == 5
+    assert paper.within(8).envs.eval_workers == 0 and paper.within(8).job_cores(learns=True) == 12
+    serial = load_run_config("quick")
+    assert serial.within(1) is serial

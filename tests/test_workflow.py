@@ -5,6 +5,7 @@ changed)."""
 import json
 import re
 import shutil
+import subprocess
 from pathlib import Path
 
 import pandas as pd
@@ -62,6 +63,63 @@ def test_paper_config_plans_every_job(tmp_path):
         return next(j for j in plan.split("\n\n") if f"output: {output}" in j)
 
     assert " gpu=0," in job(CONTROL) and " gpu=1," in job("apt")
+
+
+def _paper_plan(tmp_path, node: str) -> subprocess.CompletedProcess:
+    """The paper config's plan, printing its commands, on a node given as an overlay."""
+    overlay = tmp_path / "node.yaml"
+    overlay.write_text(f"node: {node}\n")
+    configs = ["--configfile", "config/paper.yaml", str(overlay)]
+    empty = ["--config", f"results={tmp_path}/r", f"reports={tmp_path}/p"]
+    return snakemake("-n", "-p", "--cores", "64", *configs, *empty, check=False)
+
+
+def test_paper_jobs_are_shaped_by_the_node_the_config_declares(tmp_path):
+    """On the paper's 16-core node a training job opens 4 of the budget's 5 evaluation
+    workers beside its 10 env workers, the loop and the learner, and asks for the 16 cores;
+    on a 32-core node it opens all 5 and asks for 17; the control asks for its 11."""
+
+    def shapes(plan: str) -> set[tuple[str, int, str]]:
+        jobs = re.findall(
+            r"^rule explore:\n(?:    .*\n)*?    threads: (\d+)\n(?:.*\n)*?"
+            r"Shell command: .*--agent (\w+) .*--protocol \w+ (.*?)--run-dir",
+            plan,
+            re.MULTILINE,
+        )
+        return {(agent, int(threads), fit.strip()) for threads, agent, fit in jobs}
+
+    sixteen = _paper_plan(tmp_path, "{cores: 16, gpus: 1, mem_mb: 128000}")
+    assert sixteen.returncode == 0, sixteen.stderr[-2000:]
+    assert shapes(sixteen.stdout) == {
+        *((agent, 16, "--set envs.eval_workers=4") for agent in AGENT_NAMES),
+        (CONTROL, 11, "--set envs.eval_workers=4"),
+    }
+    wide = _paper_plan(tmp_path, "{cores: 32, gpus: 1, mem_mb: 128000}")
+    assert shapes(wide.stdout) == {*((agent, 17, "") for agent in AGENT_NAMES), (CONTROL, 11, "")}
+
+
+@pytest.mark.parametrize(
+    ("node", "refusal"),
+    [
+        (
+            "{cores: 8, gpus: 1, mem_mb: 128000}",
+            "rule explore asks for 12 cores, more than the node has: 8 (config key node.cores)",
+        ),
+        (
+            "{cores: 16, gpus: 0, mem_mb: 128000}",
+            "rule explore asks for 1 GPUs, more than the node has: 0 (config key node.gpus)",
+        ),
+        (
+            "{cores: 16, gpus: 1, mem_mb: 16000}",
+            "rule explore asks for 32000 MB, more than the "
+            "node has: 16000 (config key node.mem_mb)",
+        ),
+    ],
+)
+def test_a_job_larger_than_the_node_is_refused_in_one_line(node, refusal, tmp_path):
+    result = _paper_plan(tmp_path, node)
+    assert result.returncode != 0
+    assert (result.stdout + result.stderr).strip().splitlines()[-1] == refusal
 
 
 @pytest.mark.parametrize("pipeline", ["config.yaml", "paper.yaml", "ci.yaml"])

@@ -14,9 +14,10 @@ log_every: 100
 replay_capacity: 2000000
 keep_replay: true
 adapt_start: {fresh_reward_head: false, fresh_optimizers: false, seed_phase: false}
-# Ten worker processes, five more for the evaluations (a quarter of the time), the loop and
-# the learner fit a 16-core node; a round of 10 episodes (2500 frames) divides seed_frames,
-# eval_every, checkpoint_every and every milestone.
+# Ten env worker processes, the loop and the learner, and up to five evaluation workers (one
+# per evaluation episode) beside training: a pipeline config's `node` may leave room for
+# fewer (config/paper.yaml: 4 on its 16-core node). A round of 10 episodes (2500 frames)
+# divides seed_frames, eval_every, checkpoint_every and every milestone.
 envs: {num: 10, overlap: true, eval_workers: 5}
 env_overrides: {}
 # World-model probe at the paper's model size (not in the paper: our evidence for its

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Annotated, Any
 
 from focus.agents.config import PRESETS
@@ -89,6 +89,16 @@ class RunConfig:
         if not learns:
             return envs.num + 1
         return envs.num + 1 + int(envs.overlap) + min(envs.eval_workers, self.eval_episodes)
+
+    def within(self, cores: int) -> RunConfig:
+        """These settings with no more evaluation workers than a node of `cores` has room for
+        beside the env workers, the loop and the learner (none where even those do not fit,
+        and the plan refuses the job): the budget's `eval_workers` is the most a job opens."""
+        envs = self.envs
+        room = max(0, cores - (envs.num + 1 + int(envs.overlap)))
+        if envs.eval_workers <= room:
+            return self
+        return replace(self, envs=replace(envs, eval_workers=room))
 
 
 def budgets() -> list[str]:

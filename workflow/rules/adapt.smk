@@ -1,3 +1,6 @@
+check_training_fits("adapt")
+
+
 rule adapt:
     """Adaptation to one sparse task, from the finished exploration run of the same
     (env, agent, seed): world model, reward head, both actor-critics and the replay."""
@@ -14,6 +17,7 @@ rule adapt:
         source=lambda wildcards, input: input.explored.rsplit("/", 1)[0],
         budget=BUDGET,
         torch_threads=TORCH_THREADS,
+        fit=FIT_TO_NODE,
     log:
         f"{RESULTS}/logs/{{protocol}}/adapt/{{env}}_{{task}}_{{agent}}_seed{{seed}}.log",
     benchmark:
@@ -26,5 +30,6 @@ rule adapt:
     shell:
         "OMP_NUM_THREADS={params.torch_threads} focus adapt --env {wildcards.env} --agent {wildcards.agent} "
         "--seed {wildcards.seed} --task {wildcards.task} --budget {params.budget} "
-        "--protocol {wildcards.protocol} --from {params.source} --run-dir {params.run_dir} "
+        "--protocol {wildcards.protocol} {params.fit} --from {params.source} "
+        "--run-dir {params.run_dir} "
         "> {log} 2>&1"

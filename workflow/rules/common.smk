@@ -48,14 +48,50 @@ check_names("protocols", PROTOCOLS, protocols())
 check_names("adapt.envs", config["adapt"]["envs"], config["envs"])  # adapts an explore run
 TRAIN = config["resources"]["train"]
 LIGHT = config["resources"]["light"]
+# The cluster node every job must fit (pipeline config `node`: cores, GPUs, memory). SLURM
+# never starts a job larger than its node, where it pends for ever, so the plan refuses one
+# first, `snakemake -n` too. None: no node declared (a local run: `--cores` caps threads).
+NODE = config["node"]
+
+
+def check_fits(rule, cores, gpus, mem_mb):
+    """Stops the plan where a job of `rule` asks for more than the node has: one line (no
+    traceback), naming the rule and both numbers."""
+    if NODE is None:
+        return
+    for asked, key, what in (
+        (cores, "cores", "cores"),
+        (gpus, "gpus", "GPUs"),
+        (mem_mb, "mem_mb", "MB"),
+    ):
+        if asked > NODE[key]:
+            sys.exit(
+                f"rule {rule} asks for {asked} {what}, more than the node has: {NODE[key]} "
+                f"(config key node.{key})"
+            )
+
+
 # What a training job (explore, dense, adapt) keeps busy, from the budget's envs (a control
 # learns nothing: no learner, no evaluation workers), so that `--cores N` never runs more
-# than N cores' worth of jobs. The probe, segment and offline jobs are one process each.
-RUN_SETTINGS = load_run_config(BUDGET)
+# than N cores' worth of jobs; with a node, as many of the budget's evaluation workers as its
+# cores leave room for (a wider node, wider jobs). The probe, segment and offline jobs are one
+# process each.
+BUDGET_SETTINGS = load_run_config(BUDGET)
+RUN_SETTINGS = BUDGET_SETTINGS if NODE is None else BUDGET_SETTINGS.within(NODE["cores"])
+# The evaluation workers a training job opens, where the node changed the budget's number.
+FIT_TO_NODE = (
+    f"--set envs.eval_workers={RUN_SETTINGS.envs.eval_workers}"
+    if RUN_SETTINGS is not BUDGET_SETTINGS
+    else ""
+)
 
 
 def train_threads(wildcards):
     return RUN_SETTINGS.job_cores(learns=wildcards.agent not in CONTROL_NAMES)
+
+
+def check_training_fits(rule):
+    check_fits(rule, RUN_SETTINGS.job_cores(learns=True), TRAIN["gpus"], TRAIN["mem_mb"])
 
 
 ONE_PROCESS = 1

@@ -1,3 +1,6 @@
+check_fits("envcheck", LIGHT["threads"], 0, LIGHT["mem_mb"])
+
+
 rule envcheck:
     """Env data check: shapes, visible objects, speed; a card per env, as the budget runs it."""
     input:

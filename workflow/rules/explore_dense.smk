@@ -3,6 +3,7 @@
 # Only summary.json is declared: the run directory's checkpoints stay when a job is killed,
 # and a rerun resumes from them.
 for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT_NAMES)):
+    check_training_fits(stage)
 
     rule:
         name:
@@ -22,6 +23,7 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
             run_dir=lambda wildcards, output: os.path.dirname(output[0]),
             budget=BUDGET,
             torch_threads=TORCH_THREADS,
+            fit=FIT_TO_NODE,
         log:
             f"{RESULTS}/logs/{{protocol}}/{stage}/{{env}}_{{agent}}_seed{{seed}}.log",
         benchmark:
@@ -36,4 +38,4 @@ for stage, runners in (("explore", AGENT_NAMES + CONTROL_NAMES), ("dense", AGENT
         shell:
             "OMP_NUM_THREADS={params.torch_threads} focus {params.stage} --env {wildcards.env} "
             "--agent {wildcards.agent} --seed {wildcards.seed} --budget {params.budget} "
-            "--protocol {wildcards.protocol} --run-dir {params.run_dir} > {log} 2>&1"
+            "--protocol {wildcards.protocol} {params.fit} --run-dir {params.run_dir} > {log} 2>&1"

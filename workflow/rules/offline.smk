@@ -2,6 +2,9 @@
 # its masks from one source, then FOCUS and Dreamer world models trained offline on it.
 
 
+check_fits("offline_record", LIGHT["threads"], 0, LIGHT["mem_mb"])
+
+
 rule offline_record:
     """robosuite episodes recorded as a robot's would be (robomimic HDF5 without masks,
     prompts, the true segmentation aside); used when the pipeline config's dataset is
@@ -29,6 +32,9 @@ rule offline_record:
 
 
 if OFFLINE:
+    SEGMENT_GPUS = TRAIN["gpus"] if OFFLINE["source"] == "sam2" else 0
+    check_fits("segment", ONE_PROCESS, SEGMENT_GPUS, TRAIN["mem_mb"])
+    check_fits("offline", ONE_PROCESS, TRAIN["gpus"], TRAIN["mem_mb"])
 
     rule segment:
         """The dataset's masks from the configured source, next to its episodes. Only the
@@ -47,7 +53,7 @@ if OFFLINE:
             f"{RESULTS}/benchmarks/offline/segment_{OFFLINE['source']}.tsv"
         threads: ONE_PROCESS
         resources:
-            gpu=TRAIN["gpus"] if OFFLINE["source"] == "sam2" else 0,
+            gpu=SEGMENT_GPUS,
             mem_mb=TRAIN["mem_mb"],
             runtime=TRAIN["runtime"],
         shell:

@@ -1,3 +1,6 @@
+check_fits("probe_data", LIGHT["threads"], 0, LIGHT["mem_mb"])
+
+
 rule probe_data:
     """The probe's interaction dataset of one env (scripted episodes that move the objects,
     train and held-out splits), recorded once and reused by the probe and the recon rule."""
@@ -23,6 +26,9 @@ rule probe_data:
         "OMP_NUM_THREADS={threads} focus probe-data --env {wildcards.env} "
         "--budget {params.budget} --protocol {wildcards.protocol} --out $(dirname {output}) "
         "> {log} 2>&1"
+
+
+check_fits("probe", ONE_PROCESS, TRAIN["gpus"], TRAIN["mem_mb"])
 
 
 rule probe:

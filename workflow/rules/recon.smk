@@ -1,3 +1,6 @@
+check_fits("recon", LIGHT["threads"], 0, LIGHT["mem_mb"])
+
+
 rule recon:
     """Reconstructions of the probe's held-out interaction episodes by the FOCUS and Dreamer
     exploration runs (first seed), with per-object masked errors on moved frames."""

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: A pipeline config (config/config.yaml, config/paper.yaml, config/ci.yaml)
 type: object
 additionalProperties: false
-required: [budget, protocols, scale, envs, agents, controls, seeds, adapt, dense, probe, offline, recon, statistics, env_notes, results, container, reports, resources]
+required: [budget, protocols, scale, envs, agents, controls, seeds, adapt, dense, probe, offline, recon, statistics, env_notes, results, container, reports, resources, node]
 definitions:
   env: {type: string, enum: [rs_lift, rs_stack, ms_faucet, ms_banana, ms_can]}
   # Names are checked by workflow/rules/common.smk against the package's own list
@@ -28,7 +28,7 @@ definitions:
       runtime: {type: integer, minimum: 1, description: minutes}
       threads: {type: integer, minimum: 1}
 properties:
-  budget: {type: string, enum: [quick, paper, ci, study], description: config/budgets/<budget>.yaml}
+  budget: {type: string, enum: [quick, paper, ci, study, rehearsal, rehearsal_paper], description: config/budgets/<budget>.yaml}
   protocols:
     type: array
     minItems: 1
@@ -95,6 +95,19 @@ properties:
   results: {type: string}
   container: {type: string, description: image for --sdm apptainer}
   reports: {type: string}
+  node:
+    description: >-
+      the cluster node class every job must fit (workflow/rules/common.smk checks each rule's
+      request before anything runs); null: none declared (a local run)
+    oneOf:
+      - {type: "null"}
+      - type: object
+        additionalProperties: false
+        required: [cores, gpus, mem_mb]
+        properties:
+          cores: {type: integer, minimum: 1}
+          gpus: {type: integer, minimum: 0}
+          mem_mb: {type: integer, minimum: 1}
   resources:
     type: object
     additionalProperties: false
