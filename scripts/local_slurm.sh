@@ -1,12 +1,18 @@
 #!/usr/bin/env bash
 # A single-node SLURM cluster on this machine, for running the pipeline through
 # workflow/profiles/slurm as a cluster user would (docs/cluster.md). Root; Debian packages.
-#   scripts/local_slurm.sh start     install what is missing, write the configs, start munge,
+#   scripts/local_slurm.sh start [--node CONFIG]
+#                                    install what is missing, write the configs, start munge,
 #                                    MariaDB, slurmdbd, slurmctld and slurmd, wait for the node
 #   scripts/local_slurm.sh stop      stop them
 #   scripts/local_slurm.sh status    sinfo and the accounting's answer
-# One partition, `local`, of this machine's cores and memory (slurmd -C); accounting in
-# slurmdbd on MariaDB, so that sacct (which Snakemake's SLURM executor reads) answers.
+# One node in one partition, `local`: this machine's cores and memory (slurmd -C), or, with
+# --node, the node class a pipeline config declares (`node: {cores: C, gpus: G, mem_mb: M}`,
+# config/paper.yaml's: 16 cores, a GPU, 128 GB). slurmd is then told to trust the
+# configuration over the hardware, and each GPU is a GRES on /dev/null: SLURM schedules
+# it (a job that asks for one gets CUDA_VISIBLE_DEVICES) where there is no device, so a job
+# shape is accepted or refused here as on a node of that class. Accounting in slurmdbd on
+# MariaDB, so that sacct (which Snakemake's SLURM executor reads) answers.
 set -euo pipefail
 CLUSTER=focus-local
 ACCOUNT=focus
@@ -41,12 +47,41 @@ wait_for() {
   return 1
 }
 
+# node_class CONFIG: "cores gpus mem_mb" of the one-line `node: {...}` of a pipeline config.
+node_class() {
+  local line key value cores="" gpus="" mem=""
+  [ -f "$1" ] || fail "no pipeline config $1"
+  line=$(sed -n 's/^node: *{\(.*\)}.*$/\1/p' "$1")
+  [ -n "$line" ] || fail "$1 declares no node as one line 'node: {cores: C, gpus: G, mem_mb: M}'"
+  while IFS=: read -r key value; do
+    key=${key// /}
+    value=${value// /}
+    case "$key" in cores) cores=$value ;; gpus) gpus=$value ;; mem_mb) mem=$value ;; esac
+  done < <(tr ',' '\n' <<<"$line")
+  [[ "$cores" =~ ^[0-9]+$ && "$gpus" =~ ^[0-9]+$ && "$mem" =~ ^[0-9]+$ ]] ||
+    fail "$1: node needs integer cores, gpus and mem_mb, got '{$line}'"
+  echo "$cores $gpus $mem"
+}
+
 write_configs() {
-  local node name password
+  local node name password overrides="" gres_types="" shape cores gpus mem
   node=$(slurmd -C | head -n 1)  # NodeName=<host> CPUs=... RealMemory=...
   name=${node%% *}
   name=${name#NodeName=}
   mkdir -p "$CONF" "$LOGS" /var/spool/slurmctld /var/spool/slurmd
+  rm -f "$CONF/gres.conf"
+  if [ -n "$NODE_CONFIG" ]; then
+    shape=$(node_class "$NODE_CONFIG")
+    read -r cores gpus mem <<<"$shape"
+    overrides="SlurmdParameters=config_overrides"
+    node="NodeName=$name CPUs=$cores Boards=1 SocketsPerBoard=1 CoresPerSocket=$cores ThreadsPerCore=1 RealMemory=$mem"
+    if [ "$gpus" -gt 0 ]; then
+      gres_types="GresTypes=gpu"
+      node+=" Gres=gpu:$gpus"
+      # A device file per GPU: with Count alone, slurmd reports none and the node is INVAL.
+      for ((i = 0; i < gpus; i++)); do echo "NodeName=$name Name=gpu File=/dev/null"; done >"$CONF/gres.conf"
+    fi
+  fi
   chown slurm:slurm "$LOGS" /var/spool/slurmctld
   cat >"$CONF/slurm.conf" <<CONFIG
 # Written by scripts/local_slurm.sh for this machine.
@@ -75,6 +110,8 @@ AccountingStorageType=accounting_storage/slurmdbd
 AccountingStorageHost=localhost
 JobAcctGatherType=jobacct_gather/linux
 JobCompType=jobcomp/none
+$overrides
+$gres_types
 $node State=UNKNOWN
 PartitionName=$PARTITION Nodes=$name Default=YES MaxTime=INFINITE State=UP
 CONFIG
@@ -159,9 +196,18 @@ status() {
   sacct -n -X -S now-1hour -o jobid,jobname%30,state 2>&1 | tail -n 5 || true
 }
 
+NODE_CONFIG=""
 case "${1:-}" in
-  start) start ;;
+  start)
+    if [ "${2:-}" = --node ]; then
+      [ -n "${3:-}" ] || fail "usage: $0 start [--node PIPELINE_CONFIG]"
+      NODE_CONFIG=$3
+    elif [ -n "${2:-}" ]; then
+      fail "usage: $0 start [--node PIPELINE_CONFIG]"
+    fi
+    start
+    ;;
   stop) stop ;;
   status) status ;;
-  *) echo "usage: $0 start|stop|status" >&2; exit 2 ;;
+  *) echo "usage: $0 start [--node PIPELINE_CONFIG]|stop|status" >&2; exit 2 ;;
 esac

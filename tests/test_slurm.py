@@ -19,6 +19,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from benchmarks import slurm_jobs
 from focus.files.rundir import RunDirectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,38 +85,6 @@ def _command(orchestrator: Path, where: Path, *extra: str) -> list[str]:
     ]
 
 
-def _job_of(run_dir: Path) -> str | None:
-    """The SLURM job id of the process holding `run_dir`'s lock, while it trains."""
-    try:
-        pid = int((run_dir / ".lock").read_text().split()[0])
-        environ = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
-    except (OSError, ValueError, IndexError):
-        return None
-    for entry in environ:
-        if entry.startswith(b"SLURM_JOB_ID="):
-            return entry.split(b"=", 1)[1].decode()
-    return None
-
-
-def _interrupt_mid_run(results: Path, actions: dict[str, list[str]], timeout: float) -> dict:
-    """For each run directory in `actions`: once it holds a checkpoint and no summary, runs
-    the action (a command, given the job id) on the job training it. Returns {run: job id}."""
-    done: dict[str, str] = {}
-    deadline = time.monotonic() + timeout
-    while len(done) < len(actions) and time.monotonic() < deadline:
-        for run, action in actions.items():
-            run_dir = results / run
-            if run in done or not (run_dir / "checkpoints" / "last.pt").exists():
-                continue
-            job = _job_of(run_dir)
-            if job and not (run_dir / "summary.json").exists():
-                subprocess.run([*action, job], check=True, capture_output=True)
-                done[run] = job
-        time.sleep(0.1)
-    assert len(done) == len(actions), f"interrupted only {done} of {list(actions)}"
-    return done
-
-
 def _descendants(pid: int) -> set[int]:
     """The processes below `pid` now (the sbatch, sacct or squeue calls of an orchestrator)."""
     parent_of: dict[int, int] = {}
@@ -144,34 +113,6 @@ def _kill_between_calls(process: subprocess.Popen) -> None:
         time.sleep(0.1)
 
 
-def _queued(run_id: str) -> list[str]:
-    """The SLURM jobs of one Snakemake run still queued or running: the executor names every
-    job it submits after its run ID, logged or not."""
-    listed = subprocess.run(
-        ["squeue", "-h", "-n", run_id, "-o", "%i"], capture_output=True, text=True, check=True
-    )
-    return listed.stdout.split()
-
-
-def _submitted(log: str) -> dict[str, list[str]]:
-    """{rule: SLURM job ids} of every submission in a Snakemake log."""
-    found: dict[str, list[str]] = {}
-    pattern = r"submitted with SLURM jobid (\d+) \(log: \S*/slurm_logs/rule_(\w+)/"
-    for job, rule in re.findall(pattern, log):
-        found.setdefault(rule, []).append(job)
-    return found
-
-
-def _states(jobs: list[str]) -> dict[str, str]:
-    listed = subprocess.run(
-        ["sacct", "-n", "-X", "-P", "-o", "jobid,state", "-j", ",".join(jobs)],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return dict(line.split("|", 1) for line in listed.stdout.splitlines() if line)
-
-
 @pytest.fixture(scope="module")
 def slurm_run(orchestrator, tmp_path_factory) -> dict:
     """The ci pipeline submitted through the SLURM profile. Mid-run, explore FOCUS is requeued
@@ -186,14 +127,12 @@ def slurm_run(orchestrator, tmp_path_factory) -> dict:
         process = subprocess.Popen(
             _command(orchestrator, where), stdout=log, stderr=subprocess.STDOUT, cwd=ROOT, env=env
         )
-    interrupted = _interrupt_mid_run(
-        where / "results",
-        {
-            EXPLORE.format(agent="focus"): ["scontrol", "requeue"],
-            EXPLORE.format(agent="dreamer"): ["scancel"],
-        },
-        timeout=600,
-    )
+    actions = {
+        EXPLORE.format(agent="focus"): ["scontrol", "requeue"],
+        EXPLORE.format(agent="dreamer"): ["scancel"],
+    }
+    interrupted = slurm_jobs.interrupt_mid_run(where / "results", actions, timeout=600)
+    assert len(interrupted) == len(actions), f"interrupted only {interrupted} of {list(actions)}"
     while not re.search(
         r"^Job \d+ has been submitted .*rule_(dense|adapt)/", first.read_text(), re.M
     ):
@@ -202,9 +141,9 @@ def slurm_run(orchestrator, tmp_path_factory) -> dict:
     _kill_between_calls(process)
     run_id = re.search(r"^SLURM run ID: (\S+)$", first.read_text(), re.M).group(1)
     deadline = time.monotonic() + 600
-    while _queued(run_id) and time.monotonic() < deadline:
+    while slurm_jobs.queued(run_id) and time.monotonic() < deadline:
         time.sleep(1)
-    assert not _queued(run_id), "the killed orchestrator's jobs never ended"
+    assert not slurm_jobs.queued(run_id), "the killed orchestrator's jobs never ended"
     command = _command(orchestrator, where)
     unlock = subprocess.run([*command, "--unlock"], cwd=ROOT, env=env, capture_output=True)
     assert unlock.returncode == 0, unlock.stderr[-2000:]
@@ -231,7 +170,7 @@ def _reason(log: str, output: Path) -> str:
 def test_every_rule_is_a_slurm_job_that_completed(slurm_run):
     submitted: dict[str, list[str]] = {}
     for log in slurm_run["logs"]:
-        for rule, jobs in _submitted(log).items():
+        for rule, jobs in slurm_jobs.submitted(log).items():
             submitted.setdefault(rule, []).extend(jobs)
     # Every rule of the DAG but the local one (scope), each as SLURM jobs of its own
     assert {
@@ -247,13 +186,13 @@ def test_every_rule_is_a_slurm_job_that_completed(slurm_run):
         "report",
     } <= set(submitted), sorted(submitted)
     assert "scope" not in submitted
-    states = _states([job for jobs in submitted.values() for job in jobs])
+    states = slurm_jobs.states([job for jobs in submitted.values() for job in jobs])
     requeued = slurm_run["interrupted"][EXPLORE.format(agent="focus")]
     cancelled = slurm_run["interrupted"][EXPLORE.format(agent="dreamer")]
     assert states[requeued] == "COMPLETED"  # the same job, run again after its requeue
     assert states[cancelled].startswith("CANCELLED")
     # The jobs of the final run all completed; the killed run's went on to completion alone
-    final = _submitted(slurm_run["logs"][1])
+    final = slurm_jobs.submitted(slurm_run["logs"][1])
     assert all(states[job] == "COMPLETED" for jobs in final.values() for job in jobs), states
     assert (slurm_run["where"] / "reports" / "REPORT.md").stat().st_size > 0
 
