@@ -12,6 +12,7 @@ and the last protocol's time over the first's is printed per agent and preset.
 
     python benchmarks/bench_update.py [--presets paper small] [--repeats 3] [--objects 2]
         [--protocols text code] [--agents focus dreamer]
+        [--repeats 0]  (no timing: the FLOPs and operations of one update only)
         [--compile]   (also each agent with `compile: true`, after a warm-up that compiles)
 """
 
@@ -147,21 +148,23 @@ def measure(
     device = agent.device
     batch = random_batch(cfg.batch_size, cfg.batch_length, objects)
     data = {k: batch[k] for k in agent.batch_keys}
-    with PeakMemory(device) as memory:
-        agent.update(data)  # warm-up
-        sync(device)
-        start = time.perf_counter()
-        for _ in range(repeats):
-            agent.update(data)
-        sync(device)
-        full = (time.perf_counter() - start) / repeats * 1000
-        tensors = agent.batch_tensors(data)
-        start = time.perf_counter()
-        for _ in range(repeats):
-            agent.train_world_model(tensors)
-        sync(device)
-        model = (time.perf_counter() - start) / repeats * 1000
-    peak = memory.peak
+    full = model = peak = math.nan
+    if repeats:  # none: only the count below
+        with PeakMemory(device) as memory:
+            agent.update(data)  # warm-up
+            sync(device)
+            start = time.perf_counter()
+            for _ in range(repeats):
+                agent.update(data)
+            sync(device)
+            full = (time.perf_counter() - start) / repeats * 1000
+            tensors = agent.batch_tensors(data)
+            start = time.perf_counter()
+            for _ in range(repeats):
+                agent.train_world_model(tensors)
+            sync(device)
+            model = (time.perf_counter() - start) / repeats * 1000
+        peak = memory.peak
     if compile_:
         return full, model, peak, math.nan, 0  # counted on the eager agent
     with FlopCounterMode(display=False, custom_mapping=DISTANCES) as flops, OpCounter() as ops:
@@ -173,7 +176,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--presets", nargs="+", default=["paper", "small"])
     parser.add_argument("--agents", nargs="+", default=list(AGENTS))
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=3, help="0: count FLOPs and ops only")
     parser.add_argument("--objects", type=int, default=2)
     parser.add_argument("--protocols", nargs="+", default=["text"])
     parser.add_argument(
