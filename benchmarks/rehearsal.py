@@ -5,7 +5,7 @@ the ten envs (config/rehearsal.yaml); and one explore job per agent at the paper
 (config/rehearsal_paper.yaml), requeued after its first checkpoint, so that it resumes.
 
     scripts/local_slurm.sh start --node config/paper.yaml          # as root: the node
-    .venv/bin/python benchmarks/rehearsal.py [--where DIR] [--seeds 0 1 2] [--json FILE]
+    .venv/bin/python -m benchmarks.rehearsal [--where DIR] [--seeds 0 1 2] [--json FILE]
 
 Prints, per part and rule, the jobs, their states in sacct, their wall and CPU seconds and
 peak memory, the most jobs that ran at once and the wall time; writes the same to `--json`

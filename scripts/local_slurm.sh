@@ -64,7 +64,7 @@ node_class() {
 }
 
 write_configs() {
-  local node name password overrides="" gres_types="" shape cores gpus mem
+  local node name password overrides="" gres_types="" gres_accounting="" shape cores gpus mem
   node=$(slurmd -C | head -n 1)  # NodeName=<host> CPUs=... RealMemory=...
   name=${node%% *}
   name=${name#NodeName=}
@@ -77,6 +77,7 @@ write_configs() {
     node="NodeName=$name CPUs=$cores Boards=1 SocketsPerBoard=1 CoresPerSocket=$cores ThreadsPerCore=1 RealMemory=$mem"
     if [ "$gpus" -gt 0 ]; then
       gres_types="GresTypes=gpu"
+      gres_accounting="AccountingStorageTRES=gres/gpu"  # sacct's AllocTRES then shows the GPU
       node+=" Gres=gpu:$gpus"
       # A device file per GPU: with Count alone, slurmd reports none and the node is INVAL.
       for ((i = 0; i < gpus; i++)); do echo "NodeName=$name Name=gpu File=/dev/null"; done >"$CONF/gres.conf"
@@ -108,6 +109,7 @@ SlurmctldLogFile=$LOGS/slurmctld.log
 SlurmdLogFile=$LOGS/slurmd.log
 AccountingStorageType=accounting_storage/slurmdbd
 AccountingStorageHost=localhost
+$gres_accounting
 JobAcctGatherType=jobacct_gather/linux
 JobCompType=jobcomp/none
 $overrides

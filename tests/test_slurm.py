@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import pipeline_config
 
 from benchmarks import slurm_jobs
 from focus.files.rundir import RunDirectory
@@ -252,3 +253,74 @@ def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
     )
     last = rule_log.read_text().strip().splitlines()[-1]
     assert last.startswith(f"focus: error: {run_dir} is in use by process {os.getpid()} "), last
+
+
+def _node_shape() -> tuple[int, int] | None:
+    """(CPUs, GPUs) of the local cluster's node, or None where no controller answers."""
+    if NO_CLUSTER is not None:
+        return None
+    answer = subprocess.run(["sinfo", "-h", "-N", "-o", "%c %G"], capture_output=True, text=True)
+    cpus, gres = answer.stdout.split()[:2]
+    return int(cpus), int(gres.split(":")[-1].split("(")[0]) if gres.startswith("gpu") else 0
+
+
+PAPER_NODE = pipeline_config("paper.yaml")["node"]
+# The rehearsal cut down (benchmarks/rehearsal.py runs it whole): one env, one seed, under
+# `text`, FOCUS and the control, every training stage, at the paper's job shape.
+CUT_DOWN = """\
+envs: [rs_lift]
+protocols: [text]
+agents: [focus]
+adapt: {envs: [rs_lift]}
+dense: {envs: [rs_lift], agents: [focus]}
+probe: {envs: []}
+recon: {envs: []}
+"""
+
+
+@pytest.mark.timeout(1800)
+@pytest.mark.skipif(
+    (_node_shape() or (0, 0)) < (PAPER_NODE["cores"], PAPER_NODE["gpus"]),
+    reason="the local node is not of the paper's class: scripts/local_slurm.sh start --node "
+    "config/paper.yaml (as .ci/run does)",
+)
+def test_the_rehearsal_cut_down_runs_every_job_at_the_paper_shape(orchestrator, tmp_path):
+    """Each training job asks SLURM for the paper node's 16 cores (10 env and 4 evaluation
+    workers, the loop and the learner; the control 11) and its GPU, is accepted, starts and
+    ends COMPLETED, and the report is written."""
+    overlay = tmp_path / "cut_down.yaml"
+    overlay.write_text(CUT_DOWN)
+    command = [
+        str(orchestrator / "snakemake"),
+        *PROFILE,
+        "--configfile",
+        "config/paper.yaml",
+        "config/rehearsal.yaml",
+        str(overlay),
+        "--config",
+        f"results={tmp_path / 'results'}",
+        f"reports={tmp_path / 'reports'}",
+    ]
+    result = subprocess.run(
+        command, cwd=ROOT, env=_env(orchestrator), capture_output=True, text=True
+    )
+    log = result.stdout + result.stderr
+    assert result.returncode == 0, log[-3000:]
+    jobs = slurm_jobs.submitted(log)
+    assert {rule: len(ids) for rule, ids in jobs.items()} == {
+        "envcheck": 1,
+        "explore": 2,
+        "adapt": 1,
+        "dense": 1,
+        "aggregate": 1,
+        "figures": 1,
+        "report": 1,
+    }
+    rows = slurm_jobs.accounting(job for ids in jobs.values() for job in ids)
+    assert {row["state"] for row in rows.values()} == {"COMPLETED"}, rows
+    shapes = sorted(
+        (int(rows[j]["alloccpus"]), "gres/gpu=1" in rows[j]["alloctres"])
+        for j in jobs["explore"] + jobs["adapt"] + jobs["dense"]
+    )
+    assert shapes == [(11, False), (16, True), (16, True), (16, True)]
+    assert (tmp_path / "reports" / "REPORT.md").stat().st_size > 0
