@@ -31,12 +31,6 @@ import yaml
 from benchmarks import slurm_jobs
 
 ROOT = Path(__file__).resolve().parents[1]
-PROFILES = [
-    "--profile",
-    "workflow/profiles/slurm",
-    "--workflow-profile",
-    "workflow/profiles/slurm-local",
-]
 CONFIGS = {
     "paper_size": ["config/paper.yaml", "config/rehearsal.yaml", "config/rehearsal_paper.yaml"],
     "dag": ["config/paper.yaml", "config/rehearsal.yaml"],
@@ -104,7 +98,7 @@ def _part(name: str, where: Path, seeds: list[int], orchestrator: Path) -> dict:
         (where / "seeds.yaml").write_text(yaml.safe_dump({"seeds": seeds}))
     command = [
         str(orchestrator / "snakemake"),
-        *PROFILES,
+        *slurm_jobs.PROFILES,
         "--configfile",
         *configs,
         "--config",

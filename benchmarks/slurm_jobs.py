@@ -11,6 +11,14 @@ from collections.abc import Iterable
 from datetime import datetime
 from pathlib import Path
 
+# The SLURM profile, and the local cluster's differences given after it as the workflow profile.
+PROFILES = [
+    "--profile",
+    "workflow/profiles/slurm",
+    "--workflow-profile",
+    "workflow/profiles/slurm-local",
+]
+
 
 def job_of(run_dir: Path) -> str | None:
     """The SLURM job id of the process holding `run_dir`'s lock, while it trains."""

@@ -131,9 +131,8 @@ def test_set_may_add_any_env_key_checked_where_the_env_config_loads():
 def test_unknown_budget_lists_valid_budgets():
     from focus.runner.config import load_run_config
 
-    with pytest.raises(
-        ConfigError, match=r"^unknown budget 'qiuck'; valid budgets: ci, paper, quick, study$"
-    ):
+    valid = "ci, paper, quick, rehearsal, rehearsal_paper, study"
+    with pytest.raises(ConfigError, match=rf"^unknown budget 'qiuck'; valid budgets: {valid}$"):
         load_run_config("qiuck")
 
 

@@ -24,12 +24,6 @@ from benchmarks import slurm_jobs
 from focus.files.rundir import RunDirectory
 
 ROOT = Path(__file__).resolve().parents[1]
-PROFILE = [
-    "--profile",
-    "workflow/profiles/slurm",
-    "--workflow-profile",
-    "workflow/profiles/slurm-local",
-]
 EXPLORE = "text/explore/rs_lift/{agent}/seed0"
 TRAINING = [
     f"text/{stage}/rs_lift/{agent}/seed0"
@@ -76,7 +70,7 @@ def _env(orchestrator: Path) -> dict[str, str]:
 def _command(orchestrator: Path, where: Path, *extra: str) -> list[str]:
     return [
         str(orchestrator / "snakemake"),
-        *PROFILE,
+        *slurm_jobs.PROFILES,
         "--configfile",
         "config/ci.yaml",
         "--config",
@@ -292,7 +286,7 @@ def test_the_rehearsal_cut_down_runs_every_job_at_the_paper_shape(orchestrator, 
     overlay.write_text(CUT_DOWN)
     command = [
         str(orchestrator / "snakemake"),
-        *PROFILE,
+        *slurm_jobs.PROFILES,
         "--configfile",
         "config/paper.yaml",
         "config/rehearsal.yaml",
