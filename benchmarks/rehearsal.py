@@ -81,13 +81,6 @@ def _seconds(value: str) -> float:
     return (int(days or 0) * 24 + parts[0]) * 3600 + parts[1] * 60 + parts[2]
 
 
-def _megabytes(value: str) -> float:
-    if not value:
-        return 0.0
-    scale = {"K": 1 / 1024, "M": 1.0, "G": 1024.0}.get(value[-1], 1 / 2**20)
-    return float(value.rstrip("KMG")) * scale
-
-
 def _part(name: str, where: Path, seeds: list[int], orchestrator: Path) -> dict:
     """One Snakemake run of the part's configs through the SLURM profiles; for the paper-size
     explore jobs, each requeued once its first checkpoint is written."""
@@ -124,8 +117,19 @@ def _part(name: str, where: Path, seeds: list[int], orchestrator: Path) -> dict:
                 pending = {run: a for run, a in actions.items() if run not in requeued}
                 requeued |= slurm_jobs.interrupt_mid_run(results, pending, timeout=5)
         process.wait()
-    wall = time.monotonic() - started
-    text = log_path.read_text()
+    run = {
+        "command": " ".join(command[1:]),
+        "snakemake_exit": process.returncode,
+        "wall_s": round(time.monotonic() - started, 1),
+        "requeued": requeued,
+    }
+    return run | _accounted(name, where, requeued)
+
+
+def _accounted(name: str, where: Path, requeued: dict[str, str]) -> dict:
+    """What sacct and the run directories say of a part's jobs, from its Snakemake log."""
+    results, reports = where / name / "results", where / name / "reports"
+    text = (where / f"{name}.log").read_text()
     jobs = {job: rule for rule, ids in slurm_jobs.submitted(text).items() for job in ids}
     rows = slurm_jobs.accounting(jobs)
     by_rule: dict[str, dict] = {}
@@ -146,17 +150,13 @@ def _part(name: str, where: Path, seeds: list[int], orchestrator: Path) -> dict:
         entry["jobs"] += 1
         entry["states"][row["state"]] = entry["states"].get(row["state"], 0) + 1
         entry["wall_s"].append(int(row["elapsedraw"] or 0))
-        entry["cpu_s"].append(round(_seconds(row.get("totalcpu") or "0"), 1))
-        entry["max_rss_mb"].append(round(_megabytes(row.get("maxrss", "")), 1))
+        entry["cpu_s"].append(round(_seconds(row["totalcpu"] or "0"), 1))
+        entry["max_rss_mb"].append(round(float(row["maxrss_kb"]) / 1024, 1))
     report = reports / "REPORT.md"
     return {
-        "command": " ".join(command[1:]),
-        "snakemake_exit": process.returncode,
-        "wall_s": round(wall, 1),
         "jobs": len(jobs),
         "all_completed": bool(rows) and all(r["state"] == "COMPLETED" for r in rows.values()),
         "most_at_once": slurm_jobs.most_at_once(rows.values()),
-        "requeued": requeued,
         "resumed": {run: _sessions(results / run) for run in requeued},
         "report": report.is_file() and report.stat().st_size > 0,
         "by_rule": by_rule,
@@ -213,7 +213,20 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--parts", nargs="+", choices=list(CONFIGS), default=list(CONFIGS))
     parser.add_argument("--json", type=Path, default=ROOT / "docs" / "cost" / "rehearsal.json")
+    parser.add_argument(
+        "--reaccount",
+        action="store_true",
+        help="run nothing: the accounting of --json's parts again, from their logs in --where",
+    )
     args = parser.parse_args()
+    if args.reaccount:
+        saved = json.loads(args.json.read_text())
+        for name, part in saved["parts"].items():
+            kept = {key: part[key] for key in ("command", "snakemake_exit", "wall_s", "requeued")}
+            saved["parts"][name] = kept | _accounted(name, args.where, part["requeued"])
+            _print(name, saved["parts"][name])
+        args.json.write_text(json.dumps(saved, indent=1) + "\n")
+        return
     node = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())["node"]
     why = _node_fits(node)
     if why:

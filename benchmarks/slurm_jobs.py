@@ -70,37 +70,50 @@ def submitted(log: str) -> dict[str, list[str]]:
     return found
 
 
-ACCOUNTING = ("jobid", "state", "start", "end", "elapsedraw", "alloccpus", "reqmem", "alloctres")
+ACCOUNTING = (
+    "jobid",
+    "state",
+    "start",
+    "end",
+    "elapsedraw",
+    "alloccpus",
+    "reqmem",
+    "alloctres",
+    "totalcpu",
+)
+
+
+def _kilobytes(value: str) -> float:
+    """sacct's MaxRSS (e.g. 139024K, 11.4G) in kB."""
+    if not value:
+        return 0.0
+    scale = {"K": 1.0, "M": 1024.0, "G": 1024.0**2, "T": 1024.0**3}
+    return float(value[:-1]) * scale[value[-1]] if value[-1] in scale else float(value) / 1024
 
 
 def accounting(jobs: Iterable[str]) -> dict[str, dict[str, str]]:
-    """{job id: sacct's fields (ACCOUNTING, and the batch step's totalcpu and maxrss)} of each
-    job's allocation as it ended (a requeued job: its last run)."""
+    """{job id: sacct's fields (ACCOUNTING, and `maxrss_kb`: the most any of its steps held,
+    the step's processes summed, as jobacct_gather samples them)} of each job's allocation as
+    it ended (a requeued job: its last run). `totalcpu` is the allocation's, all steps."""
     jobs = list(jobs)
     if not jobs:
         return {}
+    fields = (*ACCOUNTING, "maxrss")
     listed = subprocess.run(
-        [
-            "sacct",
-            "-n",
-            "-P",
-            "-o",
-            ",".join((*ACCOUNTING, "totalcpu", "maxrss")),
-            "-j",
-            ",".join(jobs),
-        ],
+        ["sacct", "-n", "-P", "-o", ",".join(fields), "-j", ",".join(jobs)],
         capture_output=True,
         text=True,
         check=True,
     )
     rows: dict[str, dict[str, str]] = {}
     for line in listed.stdout.splitlines():
-        fields = dict(zip((*ACCOUNTING, "totalcpu", "maxrss"), line.split("|"), strict=True))
-        job, _, step = fields["jobid"].partition(".")
+        row = dict(zip(fields, line.split("|"), strict=True))
+        job, _, step = row["jobid"].partition(".")
         if not step:
-            rows[job] = {key: fields[key] for key in ACCOUNTING}
-        elif step == "batch" and job in rows:
-            rows[job] |= {"totalcpu": fields["totalcpu"], "maxrss": fields["maxrss"]}
+            rows[job] = {key: row[key] for key in ACCOUNTING} | {"maxrss_kb": "0"}
+        elif job in rows:
+            most = max(float(rows[job]["maxrss_kb"]), _kilobytes(row["maxrss"]))
+            rows[job]["maxrss_kb"] = f"{most:.0f}"
     return rows
 
 
