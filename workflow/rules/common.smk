@@ -55,8 +55,8 @@ NODE = config["node"]
 
 
 def check_fits(rule, cores, gpus, mem_mb):
-    """Stops the plan where a job of `rule` asks for more than the node has: one line (no
-    traceback), naming the rule and both numbers."""
+    """Stops the plan where a job of `rule` asks for more than the node has, in one line
+    (no traceback) that names the rule and both numbers."""
     if NODE is None:
         return
     for asked, key, what in (
@@ -66,8 +66,8 @@ def check_fits(rule, cores, gpus, mem_mb):
     ):
         if asked > NODE[key]:
             sys.exit(
-                f"rule {rule} asks for {asked} {what}, more than the node has: {NODE[key]} "
-                f"(config key node.{key})"
+                f"rule {rule} asks for {asked} {what}, more than the node has"
+                f": {NODE[key]} (config key node.{key})"
             )
 
 
