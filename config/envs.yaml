@@ -1,4 +1,4 @@
-# Environment settings (SPEC sections 1, 2 and 8). Every key here is typed and range-checked
+# Environment settings (the paper's environment-details appendix: scenes, cameras, sparse tasks). Every key here is typed and range-checked
 # by focus.envs.config; a budget may override any of them (`env_overrides`).
 common:
   image_size: 64

@@ -1,4 +1,4 @@
-# The paper's protocol (SPEC section 1): every env, agent and seed, paper-size agents, CUDA.
+# The paper's protocol (its Experiments section): every env, agent and seed, paper-size agents, CUDA.
 # An overlay of config/config.yaml: Snakemake merges it over that file key by key (a mapping
 # here changes only the keys it names, a list replaces the whole list), so it holds only what
 # differs. Every env runs, so none keeps a note (`env_notes`, Snakefile).

@@ -28,7 +28,7 @@ from focus.agents.config import AgentConfig
 from focus.errors import FocusError
 from focus.probe.train import ProbeData, spaces
 
-COMMIT = "b8eb2a3"  # the commit ../shared/AUTHORS-CODE.md read, and this harness runs
+COMMIT = "b8eb2a3"  # the commit docs/fidelity.md compares against, and this harness runs
 # The observation keys of their envs, in their order (env/base_envs.py common_obs_space, then
 # env/rs.py's proprio): the order decides how their encoder and decoders concatenate keys.
 OBS_ORDER = ("rgb", "objects_pos", "segmentation", "reward", "is_first", "is_terminal", "proprio")

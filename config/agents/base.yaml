@@ -1,4 +1,5 @@
-# Shared agent hyperparameters at the paper's values (SPEC sections 3-6).
+# Shared agent hyperparameters at the paper's values (its Method section and model-details appendix:
+# world model, losses, actor-critics, exploration rewards).
 name: base
 world_model: dreamer
 device: auto

@@ -1,4 +1,4 @@
-# The paper's protocol (SPEC section 1).
+# The paper's protocol (its Experiments section: 2M exploration frames, 100k adaptation frames).
 budget: paper
 agent_preset: paper
 explore: {frames: 2000000}

@@ -1,5 +1,5 @@
-# What the authors' public code does (StefanoFerraro/FOCUS b8eb2a3; ../shared/AUTHORS-CODE.md,
-# row ids in the comments). Every value is a key of config/agents/, config/envs.yaml or
+# What the authors' public code does (StefanoFerraro/FOCUS b8eb2a3; docs/fidelity.md has each
+# row, by the ids in the comments). Every value is a key of config/agents/, config/envs.yaml or
 # config/budgets/, so any one of them alone is an ablation (`--set`, `--agent-set`);
 # docs/fidelity.md says, row by row, what this reproduces and what not.
 protocol: code
