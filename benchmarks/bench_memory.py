@@ -13,8 +13,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import os
-import platform
 import resource
 import subprocess
 import sys
@@ -22,6 +20,8 @@ import tempfile
 import time
 from datetime import UTC, datetime
 from pathlib import Path
+
+from benchmarks.first_contact import host
 
 ROOT = Path(__file__).resolve().parents[1]
 AGENTS = ("focus", "dreamer", "p2e", "apt")
@@ -151,20 +151,12 @@ def main() -> None:
         )
     kept = checkpoints_kept(args.budget)
     print(f"checkpoints a {args.budget} run keeps: {kept}")
-    model = next(
-        (
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        ),
-        "unknown CPU",
-    )
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(
         json.dumps(
             {
                 "date": datetime.now(UTC).isoformat(timespec="seconds"),
-                "machine": f"{platform.node()}: {model}, {os.cpu_count()} cores",
+                "machine": host(),
                 "command": "python -m benchmarks.bench_memory " + " ".join(sys.argv[1:]),
                 "device": "cpu",
                 "agents": rows,

@@ -32,7 +32,7 @@ SOURCE = Path(__file__).resolve().parents[1]
 STEPS = ("setup", "test", "reproduce")
 
 
-def _host() -> str:
+def host() -> str:
     model = "unknown CPU"
     for line in Path("/proc/cpuinfo").read_text().splitlines():
         if line.startswith("model name"):
@@ -97,7 +97,7 @@ def main() -> int:
     head = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=clone, capture_output=True, text=True
     ).stdout.strip()
-    print(f"host {_host()}; {_slurm()}")
+    print(f"host {host()}; {_slurm()}")
     print(f"fresh clone of {head} in {clone}; logs in {work}")
     walls: dict[str, float] = {}
     for step in STEPS:

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -29,6 +28,7 @@ from pathlib import Path
 import yaml
 
 from benchmarks import slurm_jobs
+from benchmarks.first_contact import host
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {
@@ -37,38 +37,17 @@ CONFIGS = {
 }
 
 
-def _host() -> str:
-    model = next(
-        (
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        ),
-        "unknown CPU",
-    )
-    return f"{platform.node()}: {model}, {os.cpu_count()} cores"
-
-
 START = "scripts/local_slurm.sh start --node config/paper.yaml"
 
 
 def _node_fits(node: dict[str, int]) -> str | None:
     """Why the cluster's node is not of the declared class, or None."""
     try:
-        answer = subprocess.run(
-            ["sinfo", "-h", "-N", "-o", "%c %m %G"], capture_output=True, text=True, timeout=30
-        )
-    except (OSError, subprocess.TimeoutExpired) as err:
-        return f"no SLURM controller answers ({err}): {START}"
-    if answer.returncode != 0 or not answer.stdout.strip():
-        return f"no SLURM node ({answer.stderr.strip()}): {START}"
-    cpus, mem, gres = answer.stdout.split()[:3]
-    gpus = int(gres.split(":")[-1].split("(")[0]) if gres.startswith("gpu") else 0
-    if int(cpus) < node["cores"] or int(mem) < node["mem_mb"] or gpus < node["gpus"]:
-        return (
-            f"the node has {cpus} CPUs, {mem} MB and {gpus} GPUs, less than the paper's "
-            f"{node['cores']}, {node['mem_mb']} and {node['gpus']}: {START}"
-        )
+        shape = slurm_jobs.node_shape()
+    except OSError as err:
+        return f"no SLURM node answers ({err}): {START}"
+    if any(shape[key] < node[key] for key in ("cores", "gpus", "mem_mb")):
+        return f"the node has {shape}, less than the paper's {node}: {START}"
     return None
 
 
@@ -238,14 +217,14 @@ def main() -> None:
     for name, part in parts.items():
         _print(name, part)
     total = time.monotonic() - began
-    print(f"\nrehearsal: {total / 60:.1f} min on {_host()}")
+    print(f"\nrehearsal: {total / 60:.1f} min on {host()}")
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(
         json.dumps(
             {
                 "date": datetime.now(UTC).isoformat(timespec="seconds"),
-                "machine": _host(),
+                "machine": host(),
                 "commit": commit.stdout.strip(),
                 "node": node,
                 "seeds": args.seeds,

@@ -20,6 +20,22 @@ PROFILES = [
 ]
 
 
+def node_shape() -> dict[str, int]:
+    """{cores, gpus, mem_mb} of the cluster's (first) node, as `node:` in a pipeline config
+    names them. Raises OSError where no controller answers."""
+    try:
+        answer = subprocess.run(
+            ["sinfo", "-h", "-N", "-o", "%c %m %G"], capture_output=True, text=True, timeout=30
+        )
+    except subprocess.TimeoutExpired as err:
+        raise OSError(f"sinfo: no answer in {err.timeout} s") from err
+    if answer.returncode != 0 or not answer.stdout.strip():
+        raise OSError(f"sinfo: no node ({answer.stderr.strip()})")
+    cpus, mem, gres = answer.stdout.split()[:3]
+    gpus = int(gres.split(":")[-1].split("(")[0]) if gres.startswith("gpu") else 0
+    return {"cores": int(cpus), "gpus": gpus, "mem_mb": int(mem)}
+
+
 def job_of(run_dir: Path) -> str | None:
     """The SLURM job id of the process holding `run_dir`'s lock, while it trains."""
     try:

@@ -15,7 +15,8 @@ Its inputs, beside each other in docs/cost/:
 - update_counts.txt (`benchmarks/bench_update.py`): each agent's tensor operations per update;
 - inputs.yaml: the rest, each marked measured (with its source) or assumed (with its reason).
 The run's shape (frames, updates, workers, jobs) comes from config/paper.yaml and its budget.
-Standard library and PyYAML only: it runs in either environment.
+The run's settings are the package's own (`focus.runner.config`, torch-free), fitted to the
+node as the Snakefile fits them.
 """
 
 from __future__ import annotations
@@ -28,6 +29,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+
+from focus.config import union
+from focus.probe.config import PROBE_MODELS
+from focus.runner.config import RunConfig, load_run_config
 
 ROOT = Path(__file__).resolve().parents[1]
 COST = ROOT / "docs" / "cost"
@@ -65,18 +70,6 @@ def _yaml(path: Path) -> dict:
     return yaml.safe_load(path.read_text())
 
 
-def _merged(base: dict, overlay: dict) -> dict:
-    """Snakemake's overlay of pipeline configs: mappings key by key, anything else replaced."""
-    out = dict(base)
-    for key, value in overlay.items():
-        out[key] = (
-            _merged(out[key], value)
-            if isinstance(value, dict) and isinstance(out.get(key), dict)
-            else value
-        )
-    return out
-
-
 def update_ops(path: Path) -> dict[str, int]:
     """{agent: ops per update} of bench_update.py's table (its paper-preset rows)."""
     ops = {}
@@ -99,10 +92,12 @@ class Figures:
         self.memory = {row["agent"]: row for row in memory["agents"]}
         self.kept = memory["checkpoints_kept"]
         self.ops = update_ops(COST / self.inputs["update_ops"]["file"])
-        self.pipeline = _merged(
+        # Snakemake's overlay of pipeline configs: mappings key by key, the rest replaced.
+        self.pipeline = union(
             _yaml(ROOT / "config" / "config.yaml"), _yaml(ROOT / "config" / "paper.yaml")
         )
-        self.budget = _yaml(ROOT / "config" / "budgets" / f"{self.pipeline['budget']}.yaml")
+        budget = load_run_config(self.pipeline["budget"])
+        self.run: RunConfig = budget.within(self.pipeline["node"]["cores"])
         self.envs = _yaml(ROOT / "config" / "envs.yaml")
 
     def t_update(self, agent: str) -> float:
@@ -133,10 +128,9 @@ class Figures:
         return max(self.rehearsal["parts"]["dag"]["by_rule"][rule]["max_rss_mb"])
 
     def workers(self) -> tuple[int, int]:
-        """Env and evaluation workers of a training job on the node (common.smk's fit)."""
-        envs, node = self.budget["envs"], self.pipeline["node"]
-        room = max(0, node["cores"] - (envs["num"] + 1 + int(envs["overlap"])))
-        return envs["num"], min(envs["eval_workers"], room, self.budget["eval_episodes"])
+        """Env and evaluation workers of a training job on the node."""
+        envs = self.run.envs
+        return envs.num, min(envs.eval_workers, self.run.eval_episodes)
 
     def checkpoint_bytes(self, agent: str, stage: str) -> float:
         return self.kept[stage] * self.memory[agent]["checkpoint_bytes"]
@@ -145,26 +139,27 @@ class Figures:
 def training_job(fig: Figures, stage: str, env: str, agent: str | None) -> tuple:
     """(wall s, cores, gpus, peak MB, disk bytes) of one explore, adapt or dense run; agent
     None: the random control (simulation only, no replay, no GPU)."""
-    budget, train = fig.budget, fig.pipeline["resources"]["train"]
-    frames = budget[stage]["frames"]
+    run, train = fig.run, fig.pipeline["resources"]["train"]
+    frames = getattr(run, stage).frames
     num, eval_workers = fig.workers()
     simulation = frames / (num * fig.rate(env))
     worker_mb = fig.inputs["worker_rss_mb"]["values"][fig.simulator(env)]
     if agent is None:
-        return simulation + fig.fixed_s(stage), num + 1, 0, num * worker_mb, 0.0
-    seed = 0 if stage == "adapt" else budget["seed_frames"]
-    updates = (frames - seed) / budget["train_every"]
+        cores = run.job_cores(learns=False)
+        return simulation + fig.fixed_s(stage), cores, 0, num * worker_mb, 0.0
+    seed = 0 if stage == "adapt" else run.seed_frames
+    updates = (frames - seed) / run.train_every
     # Overlap: the learner's updates run beside the envs' stepping, so the longer of the two.
     wall = max(updates * fig.t_update(agent), simulation) + fig.fixed_s(stage)
-    cores = num + 2 + eval_workers
     peak = fig.memory[agent]["rss_peak_one_update_mb"] + (num + eval_workers) * worker_mb
-    disk = frames * fig.bytes_per_frame(env) * budget["keep_replay"]
+    disk = frames * fig.bytes_per_frame(env) * run.keep_replay
+    cores = run.job_cores(learns=True)
     return wall, cores, train["gpus"], peak, disk + fig.checkpoint_bytes(agent, stage)
 
 
 def protocol_rows(fig: Figures) -> list[Row]:
     """The jobs one protocol runs, by stage (the env checks and the analysis: shared_rows)."""
-    pipe, budget, envs = fig.pipeline, fig.budget, fig.envs["envs"]
+    pipe, envs = fig.pipeline, fig.envs["envs"]
     rows = {
         name: Row(name)
         for name in (
@@ -190,11 +185,11 @@ def protocol_rows(fig: Figures) -> list[Row]:
         for env in pipe["dense"]["envs"]:
             for agent in pipe["dense"]["agents"]:
                 rows["dense"].add(*training_job(fig, "dense", env, agent))
-    probe, train = budget["probe"], pipe["resources"]["train"]
+    probe, train = fig.run.probe, pipe["resources"]["train"]
     light = pipe["resources"]["light"]
     action_repeat = fig.envs["common"]["action_repeat"]
     for env in pipe["probe"]["envs"]:
-        frames = (probe["train_episodes"] + probe["heldout_episodes"]) * probe["episode_steps"]
+        frames = (probe.train_episodes + probe.heldout_episodes) * probe.episode_steps
         frames *= action_repeat
         rows["probe_data"].add(
             frames / fig.rate(env) + fig.fixed_s("probe_data"),
@@ -203,10 +198,9 @@ def protocol_rows(fig: Figures) -> list[Row]:
             fig.light_peak_mb("probe_data"),
             frames * fig.bytes_per_frame(env),
         )
-        models = ("focus", "dreamer")
         share = fig.inputs["world_model_share"]["value"]
-        wall = probe["updates"] * share * sum(fig.t_update(m) for m in models)
-        peak = sum(fig.memory[m]["rss_peak_one_update_mb"] for m in models)
+        wall = probe.updates * share * sum(fig.t_update(m) for m in PROBE_MODELS)
+        peak = sum(fig.memory[m]["rss_peak_one_update_mb"] for m in PROBE_MODELS)
         rows["probe"].add(wall + fig.fixed_s("probe"), 1, train["gpus"], peak, 0.0)
     for _env in pipe["recon"]["envs"]:
         rows["recon"].add(

@@ -249,15 +249,6 @@ def test_a_request_beyond_the_node_and_a_failing_job_say_so_in_snakemake_log(
     assert last.startswith(f"focus: error: {run_dir} is in use by process {os.getpid()} "), last
 
 
-def _node_shape() -> tuple[int, int] | None:
-    """(CPUs, GPUs) of the local cluster's node, or None where no controller answers."""
-    if NO_CLUSTER is not None:
-        return None
-    answer = subprocess.run(["sinfo", "-h", "-N", "-o", "%c %G"], capture_output=True, text=True)
-    cpus, gres = answer.stdout.split()[:2]
-    return int(cpus), int(gres.split(":")[-1].split("(")[0]) if gres.startswith("gpu") else 0
-
-
 PAPER_NODE = pipeline_config("paper.yaml")["node"]
 # The rehearsal cut down (benchmarks/rehearsal.py runs it whole): one env, one seed, under
 # `text`, FOCUS and the control, every training stage, at the paper's job shape.
@@ -274,7 +265,7 @@ recon: {envs: []}
 
 @pytest.mark.timeout(1800)
 @pytest.mark.skipif(
-    (_node_shape() or (0, 0)) < (PAPER_NODE["cores"], PAPER_NODE["gpus"]),
+    NO_CLUSTER is not None or any(v < PAPER_NODE[k] for k, v in slurm_jobs.node_shape().items()),
     reason="the local node is not of the paper's class: scripts/local_slurm.sh start --node "
     "config/paper.yaml (as .ci/run does)",
 )
